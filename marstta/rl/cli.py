@@ -12,6 +12,7 @@ from pathlib import Path
 from marstta.cli import _parse_assignments
 
 from .curriculum import DEFAULT_STAGES, CurriculumParams, parse_stages
+from .shaping import ShapingParams
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -37,6 +38,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="success rate that moves the curriculum on (default: 0.7)")
     p.add_argument("--curriculum-window", type=int, default=100,
                    help="episodes the success rate is measured over (default: 100)")
+    p.add_argument("--shaping-distance", type=float, default=ShapingParams.distance_weight,
+                   help="shaping reward per metre closer to the goal, on top of the env's "
+                        f"(default: {ShapingParams.distance_weight})")
+    p.add_argument("--shaping-bearing", type=float, default=ShapingParams.bearing_weight_m,
+                   help="shaping reward per radian of goal bearing removed "
+                        f"(default: {ShapingParams.bearing_weight_m})")
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="any other TrainConfig field, e.g. --set n_steps=2048")
     p.add_argument("--env", action="append", default=[], metavar="NAME=VALUE",
@@ -63,7 +70,8 @@ def run(args: argparse.Namespace) -> int:
         env_kwargs=_parse_assignments(args.env, "--env"),
         curriculum=CurriculumParams(
             stages=DEFAULT_STAGES if args.stages is None else parse_stages(args.stages),
-            success_to_advance=args.curriculum_success, window=args.curriculum_window))
+            success_to_advance=args.curriculum_success, window=args.curriculum_window),
+        shaping=ShapingParams(args.shaping_distance, args.shaping_bearing))
     config = replace(config, **overrides)
     command = shlex.join(["scripts/train_rl.py", *sys.argv[1:]])
     train(config, args.out, resume=args.resume, metadata={"command": command})

@@ -1,10 +1,12 @@
 """Train PPO (or SAC) on ``MarsTTA-v0`` with stable-baselines3.
 
 ``train(TrainConfig(...), out_dir)``: ``SubprocVecEnv`` (or ``DummyVecEnv``) of
-``Monitor(CurriculumWrapper(MarsTTA-v0))`` envs under ``VecNormalize`` (state and goal
-only), an ``EvalCallback`` on held-out seeds, time-based checkpoints that a stop at any
-moment leaves usable, CSV logs (and TensorBoard when ``tensorboard`` is installed), and the
-easy-to-hard curriculum of :mod:`marstta.rl.curriculum`.
+``Monitor(GoalShapingWrapper(CurriculumWrapper(MarsTTA-v0)))`` envs under ``VecNormalize``
+(state and goal only), an ``EvalCallback`` on held-out seeds, time-based checkpoints that a
+stop at any moment leaves usable, CSV logs (and TensorBoard when ``tensorboard`` is
+installed), and the easy-to-hard curriculum of :mod:`marstta.rl.curriculum`. The training
+reward is shaped (:mod:`marstta.rl.shaping`); the held-out evaluation scores the env's own
+reward.
 
 Folder ``out_dir`` after (or during) a run::
 
@@ -52,6 +54,7 @@ from .curriculum import (
 )
 from .policy import MarsTTAExtractor
 from .policy_io import export_policy
+from .shaping import GoalShapingWrapper, ShapingParams
 
 #: Episode statistics Monitor records (besides return and length).
 INFO_KEYWORDS = ("collisions", "rolled_over", "entrapped", "is_success")
@@ -76,6 +79,8 @@ class TrainConfig:
     episodes_per_terrain: int = 4
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     curriculum: CurriculumParams = field(default_factory=CurriculumParams)
+    #: training-only reward shaping (:mod:`marstta.rl.shaping`)
+    shaping: ShapingParams = field(default_factory=ShapingParams)
     #: held-out evaluation: seeds (one episode each), task, frequency (total env steps)
     eval_seeds: tuple[int, ...] = (800, 801, 802, 803, 804)
     eval_stage: CurriculumStage = CurriculumStage("easy", 8.0, 15.0)
@@ -139,9 +144,11 @@ def _base_env(config: TrainConfig, stage: CurriculumStage, max_steps: int) -> gy
 
 def make_train_env(config: TrainConfig, stage: CurriculumStage, monitor_path: str | None,
                    resume: bool = False) -> gym.Env:
-    """One training env: ``Monitor(CurriculumWrapper(MarsTTA-v0))`` (picklable factory)."""
+    """One training env: ``Monitor(GoalShapingWrapper(CurriculumWrapper(MarsTTA-v0)))``
+    (picklable factory; the monitored return is the shaped one)."""
     env = CurriculumWrapper(_base_env(config, stage, config.max_episode_steps), stage,
                             config.episodes_per_terrain)
+    env = GoalShapingWrapper(env, config.shaping)
     return Monitor(env, monitor_path, info_keywords=INFO_KEYWORDS, override_existing=not resume)
 
 
