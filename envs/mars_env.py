@@ -16,6 +16,7 @@ from gymnasium import spaces, utils
 from scipy import ndimage
 from scipy.ndimage import maximum_filter
 
+from marstta.tta.classifier import CLASSIFIER_MODES, make_classifier
 from marstta.tta.validation import non_negative, positive
 
 from . import rendering
@@ -107,6 +108,12 @@ class MarsTTAConfig:
     navcam_map_px: int = 512
     #: stereo points farther than this (m) are not mapped: depth error grows as range^2
     navcam_range_m: float = 7.0
+    #: labels of the Navcam map (marstta.tta.CLASSIFIER_MODES): "oracle" (each point
+    #: labelled by the terrain under it), "learned" (the segmentation network on each
+    #: left image; needs torch), "none" (geometry only); ``classifier_weights`` a
+    #: ``.pt`` file for "learned" (None: the shipped network)
+    classifier: str = "oracle"
+    classifier_weights: str | None = None
     #: Navcam images in the observation, and their size (pixels)
     navcam_images: bool = False
     navcam_width: int = 256
@@ -134,6 +141,14 @@ class MarsTTAConfig:
             raise ValueError("control_dt_s must be at least one timestep_s")
         if self.perception not in PERCEPTIONS:
             raise ValueError(f"perception must be one of {PERCEPTIONS}, got {self.perception!r}")
+        if self.classifier not in CLASSIFIER_MODES:
+            raise ValueError(f"classifier must be one of {CLASSIFIER_MODES}, "
+                             f"got {self.classifier!r}")
+        if self.perception != "navcam" and self.classifier != "oracle":
+            raise ValueError(f"classifier={self.classifier!r} labels the Navcam map: it needs "
+                             f"perception='navcam' (the ground-truth map has the true labels)")
+        if self.classifier_weights is not None and self.classifier != "learned":
+            raise ValueError("classifier_weights is only used with classifier='learned'")
         for name in ("map_patch_cells", "navcam_width", "navcam_height", "render_width",
                      "render_height", "navcam_map_every", "navcam_map_px"):
             v = getattr(self, name)
@@ -194,7 +209,8 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     ``cost_map_resolution_m``) is computed once per terrain and cropped each step.
     With ``perception="navcam"`` it comes from the map the rover builds itself: a
     Navcam stereo pair every ``navcam_map_every`` steps, SGBM, the section 3.2
-    projection and IDW (:class:`marstta.envs.perception.NavcamMap`, oracle labels);
+    projection and IDW (:class:`marstta.envs.perception.NavcamMap`), its labels from
+    ``classifier`` (oracle by default, the learned network, or none);
     unseen cells have elevation 0 and the analysis' ``unknown_cost``. Either map is
     ``env.unwrapped.perception`` for planning agents.
 
@@ -290,6 +306,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._viewer = None
         self.planned_path: np.ndarray | None = None
+        # loaded once per env, kept across terrains (raises here on missing weights)
+        self._labeller = make_classifier(cfg.classifier, cfg.classifier_weights) \
+            if cfg.classifier == "learned" else None
 
     # ---- terrain and scene ----------------------------------------------------------
     def _load_terrain(self, options: dict) -> None:
@@ -346,9 +365,10 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._corridor = ~maximum_filter(impassable, size=2 * reach + 1)
         if navcam:
             side = cfg.navcam_map_px
-            params = NavcamMapperParams(navcam=NavcamParams(side, side), oracle_labels="points",
+            oracle = "points" if cfg.classifier == "oracle" else None
+            params = NavcamMapperParams(navcam=NavcamParams(side, side), oracle_labels=oracle,
                                         stereo=StereoParams(max_range_m=cfg.navcam_range_m))
-            self.perception = NavcamMap(self.model, self.data, terrain, params)
+            self.perception = NavcamMap(self.model, self.data, terrain, params, self._labeller)
         else:
             self.perception = self._truth
 

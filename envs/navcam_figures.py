@@ -20,6 +20,7 @@ import numpy as np
 
 from marstta.tta import TTAParams, gep_cost, terrain_features
 from marstta.tta.classes import CLASS_COLORS, CLASS_NAMES, UNKNOWN_LABEL, TerrainClass
+from marstta.tta.classifier import TerrainClassifier
 
 from .navcam import NavcamParams, set_rover_pose
 from .navcam_mapper import NavcamMapper, NavcamMapperParams
@@ -44,8 +45,10 @@ def panorama(x: float, y: float, n: int = 8) -> list[tuple[float, float, float]]
 
 def build_navcam_map(terrain: Terrain, poses: list[tuple[float, float, float]],
                      params: NavcamMapperParams | None = None,
-                     rng: np.random.Generator | None = None) -> NavcamMapper:
-    """A mapper that has fused one frame at each pose (x, y, yaw) on ``terrain``.
+                     rng: np.random.Generator | None = None,
+                     labeller: TerrainClassifier | None = None) -> NavcamMapper:
+    """A mapper that has fused one frame at each pose (x, y, yaw) on ``terrain``, its
+    points labelled by ``labeller`` (None: by ``params.oracle_labels``).
 
     The caller closes the returned mapper; its ``last_frame`` and ``last_cloud`` are
     those of the last pose.
@@ -63,7 +66,7 @@ def build_navcam_map(terrain: Terrain, poses: list[tuple[float, float, float]],
         ground = float(scene.physics_terrain.height_at(np.array([x, y])))
         set_rover_pose(scene.model, data, np.array([x, y, ground + GEOMETRY.ride_height_m]),
                        yaw)
-        mapper.update()
+        mapper.update(labeller)
     return mapper
 
 
@@ -95,8 +98,10 @@ def _map_rgb(elevation: np.ndarray, labels: np.ndarray | None, resolution: float
 
 
 def save_map_figure(mapper: NavcamMapper, path: Path,
-                    poses: list[tuple[float, float, float]]) -> Path:
-    """Figure 5 analog of the mapper's map (cropped to the mapped area) and the truth."""
+                    poses: list[tuple[float, float, float]],
+                    label_source: str = "ground-truth labels") -> Path:
+    """Figure 5 analog of the mapper's map (cropped to the mapped area) and the truth;
+    ``label_source`` names where the map's labels came from."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -118,7 +123,7 @@ def save_map_figure(mapper: NavcamMapper, path: Path,
     measured = float(np.mean(g["count"] > 0))
     panels = (
         (_map_rgb(elev, None, g.resolution), "(a) 2.5D elevation map from the Navcam"),
-        (_map_rgb(elev, lab, g.resolution), "(b) elevation map fused with the labels"),
+        (_map_rgb(elev, lab, g.resolution), f"(b) fused with the {label_source}"),
         (_map_rgb(truth.height[t_rows, t_cols].astype(np.float64),
                   truth.labels[t_rows, t_cols], truth.resolution), "(c) ground truth classes"),
     )
@@ -194,18 +199,22 @@ def save_cost_figure(mapper: NavcamMapper, path: Path) -> Path:
 
 def write_navcam_figures(out_dir: str | Path, terrain: Terrain,
                          poses: list[tuple[float, float, float]] | None = None,
-                         size: int = 1024, prefix: str = "navcam_") -> list[Path]:
+                         size: int = 1024, prefix: str = "navcam_",
+                         labeller: TerrainClassifier | None = None) -> list[Path]:
     """Map ``terrain`` from the Navcam at ``poses`` (default: a panorama at the centre)
-    with ``size`` x ``size`` images and oracle labels; write the three pictures."""
+    with ``size`` x ``size`` images, labelled by ``labeller`` (the terrain classifier;
+    None: the ground truth of every pixel); write the three pictures."""
     out = Path(out_dir)
     if poses is None:
         x0, y0 = terrain.origin
         poses = panorama(x0 + terrain.size_m[0] / 2.0, y0 + terrain.size_m[1] / 2.0)
-    params = NavcamMapperParams(navcam=NavcamParams(size, size), oracle_labels="pixels")
-    mapper = build_navcam_map(terrain, poses, params)
+    params = NavcamMapperParams(navcam=NavcamParams(size, size),
+                                oracle_labels="pixels" if labeller is None else None)
+    mapper = build_navcam_map(terrain, poses, params, labeller=labeller)
+    source = "ground-truth labels" if labeller is None else "learned classifier's labels"
     try:
         return [save_stereo_figure(mapper, out / f"{prefix}stereo.png"),
-                save_map_figure(mapper, out / f"{prefix}map.png", poses),
+                save_map_figure(mapper, out / f"{prefix}map.png", poses, source),
                 save_cost_figure(mapper, out / f"{prefix}cost.png")]
     finally:
         mapper.close()

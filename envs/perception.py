@@ -2,7 +2,8 @@
 
 Both kinds expose the same surface, read by the environment (its egocentric map
 patch) and by planning agents: ``elevation`` (rows, cols) float32 metres with NaN
-unknown, ``labels`` uint8 class ids (255 unlabelled), ``features`` (the TTA terrain
+unknown, ``labels`` uint8 class ids (255 unlabelled; None when the map has no labels at
+all, classifier mode "none": then the cost is geometry only), ``features`` (the TTA terrain
 features of ``elevation``), ``cost`` (the TTA-GEP cost at zero attitude),
 ``resolution`` and ``origin`` of the grid, and ``version``, which grows whenever the
 map changes.
@@ -20,6 +21,7 @@ import numpy as np
 
 from marstta.tta import TTAParams, gep_cost, terrain_features
 from marstta.tta.classes import UNKNOWN_LABEL
+from marstta.tta.classifier import TerrainClassifier
 from marstta.tta.features import TerrainFeatures
 
 from .navcam_mapper import NavcamMapper, NavcamMapperParams
@@ -41,16 +43,16 @@ class _AnalysedMap:
     """Shared part: the analysis of an elevation and label grid."""
 
     elevation: np.ndarray
-    labels: np.ndarray
+    labels: np.ndarray | None
     features: TerrainFeatures
     cost: np.ndarray
     resolution: float
     origin: tuple[float, float]
     version: int = 0
 
-    def _analyse(self, elevation: np.ndarray, labels: np.ndarray) -> None:
+    def _analyse(self, elevation: np.ndarray, labels: np.ndarray | None) -> None:
         self.elevation = np.asarray(elevation, dtype=np.float32)
-        self.labels = np.asarray(labels, dtype=np.uint8)
+        self.labels = None if labels is None else np.asarray(labels, dtype=np.uint8)
         params = analysis_params(self.resolution)
         self.features = terrain_features(self.elevation, self.resolution, params=params)
         self.cost = gep_cost(self.features, self.labels, params)
@@ -79,11 +81,18 @@ class GroundTruthMap(_AnalysedMap):
 
 
 class NavcamMap(_AnalysedMap):
-    """The map built from the Navcam frames of the rover in ``model`` / ``data``."""
+    """The map built from the Navcam frames of the rover in ``model`` / ``data``.
+
+    ``labeller`` (a :class:`~marstta.tta.classifier.TerrainClassifier`) labels each
+    left image; None leaves the labels to ``params.oracle_labels``, and with neither
+    the map has no labels (``labels`` None, geometry-only cost).
+    """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, terrain: Terrain,
-                 params: NavcamMapperParams) -> None:
+                 params: NavcamMapperParams, labeller: TerrainClassifier | None = None) -> None:
         self.mapper = NavcamMapper(model, data, terrain, params)
+        self.labeller = labeller
+        self._labelled = labeller is not None or params.oracle_labels is not None
         self.resolution = params.resolution_m
         self.origin = self.mapper.grid.origin
 
@@ -96,8 +105,8 @@ class NavcamMap(_AnalysedMap):
 
     def update(self) -> bool:
         """Fuse a new stereo frame at the current state and re-analyse; returns True."""
-        grid = self.mapper.update()
-        labels = np.nan_to_num(grid["label"], nan=UNKNOWN_LABEL)
+        grid = self.mapper.update(self.labeller)
+        labels = np.nan_to_num(grid["label"], nan=UNKNOWN_LABEL) if self._labelled else None
         self._analyse(grid["elevation"], labels)
         return True
 

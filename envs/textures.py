@@ -2,9 +2,11 @@
 
 Each class has its own colour and texture statistics (soil yellow-brown and mottled,
 sand lighter and streaked by its ripples, bedrock grey plates with dark cracks, rocks
-dark with strong shading), and every class shares a low-frequency dust tint, fine
-grain and relief shading, with soft class boundaries, so the colour distributions of
-neighbouring classes overlap and a classifier must use texture and context.
+dark with strong shading, ridges paler outcrops banded by their layers, wheel traces
+darker compacted soil printed with grouser marks, holes dark pits), and every class
+shares a low-frequency dust tint, fine grain and relief shading, with soft class
+boundaries, so the colour distributions of neighbouring classes overlap and a
+classifier must use texture and context.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import numpy as np
 import scipy.ndimage as ndi
 
 from marstta.tta.classes import NUM_CLASSES, TerrainClass
-from marstta.tta.validation import non_negative, positive
+from marstta.tta.validation import non_negative, positive, unit_interval
 
 from .terrain import Terrain
 from .terrain_generation import smooth_noise
@@ -32,18 +34,18 @@ def _default_palette() -> tuple[tuple[int, int, int], ...]:
         TerrainClass.ROCK: (74, 58, 50),
         TerrainClass.ROVER: (200, 200, 200),
         TerrainClass.SKY: (190, 160, 130),
-        TerrainClass.RIDGE: (140, 90, 60),
-        TerrainClass.TRACE: (132, 88, 58),
+        TerrainClass.RIDGE: (178, 136, 116),
+        TerrainClass.TRACE: (112, 72, 50),
         TerrainClass.SAND: (190, 146, 98),
-        TerrainClass.HOLE: (96, 66, 46),
+        TerrainClass.HOLE: (58, 40, 30),
     }
     return tuple(colours[c] for c in TerrainClass)
 
 
 def _default_grain() -> tuple[float, ...]:
     grain = {TerrainClass.SOIL: 0.10, TerrainClass.BEDROCK: 0.05, TerrainClass.ROCK: 0.12,
-             TerrainClass.ROVER: 0.02, TerrainClass.SKY: 0.02, TerrainClass.RIDGE: 0.10,
-             TerrainClass.TRACE: 0.08, TerrainClass.SAND: 0.04, TerrainClass.HOLE: 0.08}
+             TerrainClass.ROVER: 0.02, TerrainClass.SKY: 0.02, TerrainClass.RIDGE: 0.06,
+             TerrainClass.TRACE: 0.03, TerrainClass.SAND: 0.04, TerrainClass.HOLE: 0.08}
     return tuple(grain[c] for c in TerrainClass)
 
 
@@ -58,6 +60,7 @@ class TextureParams:
     mottle_amplitude: float = 0.08  #: mid-scale blotches of soil and ridge
     mottle_scale_m: float = 0.4
     shading: float = 0.9  #: weight of the relief shading (Lambert, sun at sun_*)
+    shade_floor: float = 0.35  #: least shading factor (sky light fills the shadows)
     rock_shading: float = 1.6  #: extra shading gain on rocks
     sun_azimuth_deg: float = 315.0
     sun_elevation_deg: float = 35.0
@@ -66,6 +69,11 @@ class TextureParams:
     ripple_contrast: float = 0.25  #: contrast of the streaks sand ripples draw
     ripple_height_m: float = 0.004  #: ripple relief that gives full streak contrast
     boundary_blur_m: float = 0.03  #: soft class boundaries
+    ridge_band_m: float = 0.25  #: height period of the layer bands on ridges
+    ridge_band_contrast: float = 0.12
+    tread_contrast: float = 0.35  #: contrast of the grouser marks in wheel traces
+    tread_height_m: float = 0.002  #: grouser relief that gives full tread contrast
+    tread_scale_m: float = 0.05  #: scale of the relief the grouser marks stand out from
 
     def __post_init__(self) -> None:
         if len(self.palette) != NUM_CLASSES or any(len(c) != 3 for c in self.palette):
@@ -75,9 +83,12 @@ class TextureParams:
         for g in self.grain:
             non_negative("grain", g)
         for name in ("dust_amplitude", "mottle_amplitude", "shading", "rock_shading",
-                     "cavity_gain", "ripple_contrast", "boundary_blur_m"):
+                     "cavity_gain", "ripple_contrast", "boundary_blur_m",
+                     "ridge_band_contrast", "tread_contrast"):
             non_negative(name, getattr(self, name))
-        for name in ("dust_scale_m", "mottle_scale_m", "cavity_scale_m", "ripple_height_m"):
+        unit_interval("shade_floor", self.shade_floor)
+        for name in ("dust_scale_m", "mottle_scale_m", "cavity_scale_m", "ripple_height_m",
+                     "ridge_band_m", "tread_height_m", "tread_scale_m"):
             positive(name, getattr(self, name))
         if not 0.0 < self.sun_elevation_deg <= 90.0:
             raise ValueError(f"sun_elevation_deg must be in (0, 90], got {self.sun_elevation_deg}")
@@ -148,7 +159,8 @@ def terrain_texture(terrain: Terrain, texel_size_m: float | None = None,
     lambert = (-gx * sun[0] - gy * sun[1] + sun[2]) / np.sqrt(gx * gx + gy * gy + 1.0)
     relief = lambert / sun[2] - 1.0  # 0 on flat ground
     rock = labels == TerrainClass.ROCK
-    shade = 1.0 + p.shading * relief * np.where(rock, p.rock_shading, 1.0)
+    shade = np.maximum(1.0 + p.shading * relief * np.where(rock, p.rock_shading, 1.0),
+                       p.shade_floor)
 
     # cavities (cracks, pits, track grooves) darken; sand ripples streak
     sigma = max(p.cavity_scale_m / texel, 0.5)
@@ -157,5 +169,14 @@ def terrain_texture(terrain: Terrain, texel_size_m: float | None = None,
     sand = labels == TerrainClass.SAND
     ripple = 1.0 + sand * p.ripple_contrast * np.tanh(local / p.ripple_height_m)
 
-    rgb = colour * tint * (gain * shade * cavity * ripple)[..., None]
+    # class marks: layer bands on ridges (iso-height strata), grouser prints in traces
+    ridge = labels == TerrainClass.RIDGE
+    strata = np.tanh(2.5 * np.sin(2.0 * np.pi * height / p.ridge_band_m))  # flat-topped
+    bands = 1.0 + ridge * p.ridge_band_contrast * strata
+    trace = labels == TerrainClass.TRACE
+    fine = height - ndi.gaussian_filter(height, sigma=max(p.tread_scale_m / texel, 0.5),
+                                        mode="nearest")
+    tread = 1.0 + trace * p.tread_contrast * np.tanh(fine / p.tread_height_m)
+
+    rgb = colour * tint * (gain * shade * cavity * ripple * bands * tread)[..., None]
     return (np.clip(rgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)

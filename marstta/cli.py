@@ -5,16 +5,21 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
+from marstta.tta.classifier import CLASSIFIER_MODES
+
 
 def _add_demo(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="run the main demo and write its pictures")
     p.add_argument("--out", default="out/demo", help="output folder (default: out/demo)")
     p.add_argument("--seed", type=int, default=3, help="terrain seed (default: 3)")
+    p.add_argument("--classifier", default="learned", choices=CLASSIFIER_MODES,
+                   help="labels of the Navcam map: the shipped network (default), the "
+                        "ground truth (oracle) or none (geometry only)")
 
     def run(args: argparse.Namespace) -> int:
         from marstta.demo import run_demo
 
-        for path in run_demo(args.out, seed=args.seed):
+        for path in run_demo(args.out, seed=args.seed, classifier=args.classifier):
             print(f"wrote {path}")
         return 0
 
@@ -60,6 +65,8 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--difficulty", default="medium", help="terrain preset of every episode")
     p.add_argument("--perception", default="ground_truth",
                    help="map the planners use: ground_truth or navcam")
+    p.add_argument("--classifier", default=None, choices=CLASSIFIER_MODES,
+                   help="labels of the Navcam map (with --perception navcam; default oracle)")
     p.add_argument("--workers", type=int, default=1, help="local worker processes")
     p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                    help="run the episodes as Ray tasks (no ADDRESS: a local Ray instance)")
@@ -83,9 +90,11 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
         unknown = sorted(set(agents) - set(available_agents()))
         if unknown:
             raise ValueError(f"unknown agents {unknown}; available: {available_agents()}")
+        env = _parse_assignments(args.env, "--env")
+        if args.classifier is not None:
+            env["classifier"] = args.classifier
         specs = make_specs(agents, parse_seeds(args.seeds), difficulty=args.difficulty,
-                           perception=args.perception,
-                           env=_parse_assignments(args.env, "--env"))
+                           perception=args.perception, env=env)
         out = Path(args.out)
         records = run_benchmark(specs, out, workers=args.workers, ray_address=args.ray)
         paths = write_report(records, out)

@@ -6,11 +6,15 @@ Writes into the output folder:
 * ``costmap.png``: the paper's Figure 6 analog, geometry-only cost (a) next to the
   TTA-GEP cost with semantic labels (b), [0, 1] colour map, red = impassable;
 * ``navcam_stereo.png``, ``navcam_map.png``, ``navcam_cost.png``: a Navcam image
-  beside its disparity, the map built from Navcam frames (Figure 5 analog) and its
-  geometry-only vs GEP cost (Figure 6 analog);
+  beside its disparity, the map built from Navcam frames and labelled by the terrain
+  classifier (Figure 5 analog) and its geometry-only vs GEP cost (Figure 6 analog);
 * ``episode.mp4``: one episode of hybrid A* on the TTA-GEP cost with Navcam
-  perception on the medium preset: the chase camera with the planned path, and an
-  inset of the map the rover builds, with its track.
+  perception on the medium preset, the map labelled by the terrain classifier: the
+  chase camera with the planned path, and an inset of the map the rover builds, with
+  its track.
+
+The classifier is the shipped network (``classifier="learned"``) unless told otherwise
+(``"oracle"``: ground-truth labels, ``"none"``: geometry only).
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from marstta.envs import generate_terrain, save_preview
-from marstta.tta import TTAParams, gep_cost, terrain_features
+from marstta.tta import TTAParams, gep_cost, make_classifier, terrain_features
 
 #: Size of the demo terrain: a 20 m square at the paper's 0.02 m (1000 x 1000 cells).
 DEMO_SIZE_M = 20.0
@@ -77,8 +81,10 @@ def save_cost_comparison(
 
 
 def record_episode(path: Path, seed: int, preset: str = "medium",
-                   agent: str = "hybrid_gep", frame_every: int = 2) -> tuple[Path, dict]:
-    """Drive ``agent`` with Navcam perception on a preset terrain and film it.
+                   agent: str = "hybrid_gep", frame_every: int = 2,
+                   classifier: str = "learned") -> tuple[Path, dict]:
+    """Drive ``agent`` with Navcam perception, the map labelled by ``classifier`` (a
+    mode of :data:`marstta.tta.CLASSIFIER_MODES`), on a preset terrain and film it.
 
     Returns the video's path and the episode's outcome (``info`` of the last step).
     """
@@ -88,8 +94,8 @@ def record_episode(path: Path, seed: int, preset: str = "medium",
     from marstta.envs.agents import make_agent
     from marstta.envs.video import add_inset, cost_image, draw_track, write_video
 
-    env = gym.make("MarsTTA-v0", perception="navcam", render_mode="rgb_array",
-                   render_width=640, render_height=480)
+    env = gym.make("MarsTTA-v0", perception="navcam", classifier=classifier,
+                   render_mode="rgb_array", render_width=640, render_height=480)
     try:
         obs, info = env.reset(seed=seed, options={"terrain": str(terrain_preset(preset))})
         base = env.unwrapped
@@ -127,9 +133,10 @@ def record_episode(path: Path, seed: int, preset: str = "medium",
         env.close()
 
 
-def run_demo(out_dir: str | Path, seed: int = 3) -> list[Path]:
-    """Generate the demo terrain, analyse it, drive an episode and write the pictures and
-    the video; returns their paths."""
+def run_demo(out_dir: str | Path, seed: int = 3, classifier: str = "learned") -> list[Path]:
+    """Generate the demo terrain, analyse it, drive an episode with the Navcam map
+    labelled by ``classifier`` and write the pictures and the video; returns their
+    paths."""
     from marstta.assets import terrain_preset
     from marstta.envs import Terrain
     from marstta.envs.navcam_figures import write_navcam_figures
@@ -148,8 +155,10 @@ def run_demo(out_dir: str | Path, seed: int = 3) -> list[Path]:
         save_preview(terrain, out / "terrain.png"),
         save_cost_comparison(geometry, gep, terrain.resolution, out / "costmap.png", title),
     ]
-    paths += write_navcam_figures(out, Terrain.load(terrain_preset("medium")), size=512)
-    video, info = record_episode(out / "episode.mp4", seed)
+    labeller = make_classifier(classifier) if classifier == "learned" else None
+    paths += write_navcam_figures(out, Terrain.load(terrain_preset("medium")), size=512,
+                                  labeller=labeller)
+    video, info = record_episode(out / "episode.mp4", seed, classifier=classifier)
     outcome = ("reached the goal" if info["is_success"] else
                "was entrapped" if info["entrapped"] else
                "rolled over" if info["rolled_over"] else "did not reach the goal")
