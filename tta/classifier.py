@@ -73,7 +73,11 @@ class LearnedClassifier:
     """
 
     def __init__(self, weights: str | Path | None = None, threads: int | None = None) -> None:
-        import torch
+        try:
+            import torch
+        except ImportError as exc:
+            raise ImportError("the learned terrain classifier needs torch: "
+                              "pip install 'marstta[classifier]'") from exc
 
         from .segmentation import fuse_batch_norm, load_model
 

@@ -5,7 +5,8 @@ temporary file and an atomic rename, so a crash or a kill loses at most the epis
 in flight, never a half-written file. A rerun skips the episodes already stored with
 status ``ok``. A worker process that dies (killed, segfault) is replaced and its
 episode retried; one that dies again is stored with status ``worker_died``. An
-exception inside an episode is stored with status ``error`` and its message.
+exception inside an episode is stored with status ``error`` and its message. Workers
+end themselves when the driver process is gone (killed), so no orphan keeps running.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import json
 import multiprocessing as mp
 import os
 import tempfile
+import threading
 import time
 import traceback
 from collections.abc import Callable, Iterable
@@ -24,6 +26,9 @@ from pathlib import Path
 from typing import Any
 
 from .spec import EpisodeSpec
+
+#: How often (s) a worker checks that its driver process is still there.
+PARENT_CHECK_S = 1.0
 
 #: The episode function used unless another is given: ``EpisodeSpec -> dict``.
 DEFAULT_EPISODE_FN = "marstta.envs.rollout:run_episode"
@@ -142,6 +147,17 @@ def run_benchmark(
     return [done[k] for k in keys]
 
 
+def _exit_with_parent(parent_pid: int) -> None:
+    """Worker initializer: a daemon thread ends the worker once ``parent_pid`` is not its
+    parent any more (the driver died and the worker was re-parented)."""
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(PARENT_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def _run_pool(todo, fn_path, workers, max_retries, _address):
     """Yield (spec, result) from a pool of ``workers`` processes, replacing dead ones.
 
@@ -151,8 +167,9 @@ def _run_pool(todo, fn_path, workers, max_retries, _address):
     as ``worker_died``.
     """
     ctx = mp.get_context("spawn")  # no inherited GL or thread state
+    guard = {"mp_context": ctx, "initializer": _exit_with_parent, "initargs": (os.getpid(),)}
     suspects: list[EpisodeSpec] = []
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=workers, **guard) as pool:
         pending = {pool.submit(_run_one, fn_path, s.to_dict()): s for s in todo}
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -164,7 +181,7 @@ def _run_pool(todo, fn_path, workers, max_retries, _address):
                     suspects.append(spec)
     for spec in suspects:
         for _attempt in range(max_retries):
-            with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as alone:
+            with ProcessPoolExecutor(max_workers=1, **guard) as alone:
                 try:
                     yield spec, alone.submit(_run_one, fn_path, spec.to_dict()).result()
                     break

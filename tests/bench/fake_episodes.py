@@ -1,6 +1,7 @@
 """Episode functions for the runner tests (imported by worker processes by name)."""
 
 import os
+import time
 from pathlib import Path
 
 from marstta.bench import EpisodeSpec
@@ -41,4 +42,13 @@ def always_dies(spec: EpisodeSpec) -> dict:
 def raises(spec: EpisodeSpec) -> dict:
     if spec.seed == 2:
         raise RuntimeError("the rover fell off the world")
+    return deterministic(spec)
+
+
+def sleeps(spec: EpisodeSpec) -> dict:
+    """Leaves ``<pid>.pid`` in ``MARS_TEST_MARKS`` and sleeps far longer than any test."""
+    marks = Path(os.environ["MARS_TEST_MARKS"])
+    marks.mkdir(parents=True, exist_ok=True)
+    (marks / f"{os.getpid()}.pid").touch()
+    time.sleep(600.0)
     return deterministic(spec)

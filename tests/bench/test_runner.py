@@ -1,6 +1,11 @@
 """The benchmark runner: atomic results, resume, dead workers, errors, and aggregation."""
 
 import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import pytest
 
@@ -121,3 +126,40 @@ def test_aggregate_and_report(tmp_path):
     assert table.count("\n") == 3 and "| a | 4 |" in table
     paths = write_report(res, tmp_path / "report")
     assert all(p.exists() and p.stat().st_size > 0 for p in paths)
+
+
+def _running(pid: int) -> bool:
+    """True while process ``pid`` exists and is not a zombie."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state != "Z"
+
+
+def _wait_for(condition, limit_s: float) -> bool:
+    end = time.monotonic() + limit_s
+    while time.monotonic() < end:
+        if condition():
+            return True
+        time.sleep(0.2)
+    return condition()
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_workers_end_when_the_driver_is_killed(tmp_path):
+    marks = tmp_path / "marks"
+    code = ("from marstta.bench import make_specs, run_benchmark; "
+            f"run_benchmark(make_specs(['a'], [0, 1]), {str(tmp_path / 'out')!r}, workers=2, "
+            "episode_fn='fake_episodes:sleeps', progress=False)")
+    env = {**os.environ, "MARS_TEST_MARKS": str(marks),
+           "PYTHONPATH": os.pathsep.join([str(Path(__file__).parent),
+                                          os.environ.get("PYTHONPATH", "")])}
+    driver = subprocess.Popen([sys.executable, "-c", code], env=env)
+    try:
+        assert _wait_for(lambda: len(list(marks.glob("*.pid"))) == 2, 120), "workers never ran"
+    finally:
+        driver.kill()
+        driver.wait()
+    pids = [int(p.stem) for p in marks.glob("*.pid")]
+    assert _wait_for(lambda: not any(_running(p) for p in pids), 30), "orphaned workers"
