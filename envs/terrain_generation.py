@@ -196,9 +196,12 @@ DIFFICULTIES: dict[str, TerrainParams] = {
     # ground has a 1 m disk clear of impassable cells at 0.1 m), yet with every hazard
     "medium": TerrainParams(relief_1m_m=0.035, crater_density=0.6, crater_depth_ratio=0.08,
                             rock_k=0.04, ridge_density=0.3),
-    "hard": TerrainParams(relief_1m_m=0.09, sand_fraction=0.16, bedrock_fraction=0.12,
-                          crater_density=2.0, rock_k=0.15, ridge_density=1.5,
-                          trace_density=0.6, hole_density=2.0),
+    # hard: every hazard denser than medium (relief, craters, rocks, ridges, sand,
+    # bedrock); about half of medium's ground keeps a 2 m square clear of impassable
+    # cells, yet a start and goal joined by clear ground can still be drawn
+    "hard": TerrainParams(relief_1m_m=0.04, sand_fraction=0.12, bedrock_fraction=0.12,
+                          crater_density=0.8, crater_depth_ratio=0.09, rock_k=0.06,
+                          ridge_density=0.6, trace_density=0.6, hole_density=2.0),
     "sand_field": TerrainParams(relief_1m_m=0.04, sand_fraction=0.4, sand_patch_scale_m=10.0,
                                 bedrock_fraction=0.06, crater_density=0.5, rock_k=0.05,
                                 ridge_density=0.0, dune_amplitude_m=0.04,
