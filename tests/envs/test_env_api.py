@@ -179,3 +179,17 @@ def test_human_mode_without_a_display_says_so(monkeypatch):
     with pytest.raises(RuntimeError, match="display"):
         env.reset(seed=0)
     assert env.metadata["render_fps"] == 5
+
+
+@pytest.mark.parametrize("preset", ["easy", "medium", "hard", "sand_field"])
+def test_every_shipped_preset_has_tasks_joined_by_clear_ground(preset):
+    from marstta.assets import terrain_preset
+
+    env = MarsTTAEnv()
+    try:
+        for seed in range(3):
+            _, info = env.reset(seed=seed, options={"terrain": str(terrain_preset(preset))})
+            cfg = env.config
+            assert cfg.goal_distance_min_m <= info["goal_distance"] <= cfg.goal_distance_max_m
+    finally:
+        env.close()
