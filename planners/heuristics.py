@@ -68,35 +68,40 @@ def _min_pool(cost: np.ndarray, block: int, cost_weight: float) -> tuple[np.ndar
 @njit(cache=True)
 def _dijkstra(per_m: np.ndarray, blocked: np.ndarray, goal_r: int, goal_c: int,
               cell_m: float) -> np.ndarray:
+    """Cost-to-go (rows, cols) from the goal cell over the unblocked cells; a step between
+    neighbours costs its length times the mean per-metre cost of its two cells. Works
+    on a flat copy with a ring of blocked cells, so neighbours need no bounds checks."""
     rows, cols = per_m.shape
-    dist = np.full((rows, cols), np.inf)
-    done = np.zeros((rows, cols), dtype=np.bool_)
+    width = cols + 2
+    w = np.full((rows + 2) * width, np.inf)  # per-metre cost, inf where blocked
+    for r in range(rows):
+        for c in range(cols):
+            if not blocked[r, c]:
+                w[(r + 1) * width + c + 1] = per_m[r, c]
+    dist = np.full(w.shape[0], np.inf)
     keys, items = heap_new(4 * (rows + cols))
-    size = 0
-    dist[goal_r, goal_c] = 0.0
-    size = heap_push(keys, items, size, 0.0, goal_r * cols + goal_c)
-    dr = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
-    dc = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
-    sq2 = math.sqrt(2.0)
+    offsets = np.array([-width - 1, -width, -width + 1, -1, 1, width - 1, width, width + 1])
+    diag = math.sqrt(2.0)
+    half_step = 0.5 * cell_m * np.array([diag, 1.0, diag, 1.0, 1.0, diag, 1.0, diag])
+    goal = (goal_r + 1) * width + goal_c + 1
+    dist[goal] = 0.0
+    size = heap_push(keys, items, 0, 0.0, goal)
     while size > 0:
         d, item, size = heap_pop(keys, items, size)
+        if d > dist[item]:  # stale entry (lazy deletion)
+            continue
         if size + 9 > keys.shape[0]:
             keys, items = heap_grow(keys, items)
-        r, c = item // cols, item % cols
-        if done[r, c]:
-            continue
-        done[r, c] = True
-        here = per_m[r, c] if np.isfinite(per_m[r, c]) else 1.0
+        here = w[item] if w[item] < np.inf else 1.0  # the goal cell may be blocked
         for k in range(8):
-            nr, nc = r + dr[k], c + dc[k]
-            if nr < 0 or nc < 0 or nr >= rows or nc >= cols or blocked[nr, nc] or done[nr, nc]:
+            j = item + offsets[k]
+            if w[j] == np.inf:
                 continue
-            step = cell_m * (sq2 if dr[k] != 0 and dc[k] != 0 else 1.0)
-            nd = d + step * 0.5 * (here + per_m[nr, nc])
-            if nd < dist[nr, nc]:
-                dist[nr, nc] = nd
-                size = heap_push(keys, items, size, nd, nr * cols + nc)
-    return dist
+            nd = d + half_step[k] * (here + w[j])
+            if nd < dist[j]:
+                dist[j] = nd
+                size = heap_push(keys, items, size, nd, j)
+    return dist.reshape(rows + 2, width)[1:-1, 1:-1].copy()
 
 
 def cost_to_go(cost: np.ndarray, resolution: float, origin: tuple[float, float],
