@@ -31,8 +31,8 @@ from .grid_map import COUNT, ELEVATION, LABEL, GridMap
 from .idw import IDWParams, idw_fill
 from .pointcloud import (
     CloudFilterParams,
-    _project,
     check_cloud,
+    project_median_rank,
     ransac_ground_filter,
     voxel_downsample,
 )
@@ -173,7 +173,7 @@ class MapFusion:
                                       self.params.max_points_per_cell)
         self._live += int(held.sum()) - int(self._stored[touched].sum())
         self._stored[touched] = held
-        elev, label, _ = _project(local, z, lab, len(touched))
+        elev, label, _ = project_median_rank(local, z, lab, len(touched))
         n = held.astype(np.float64)
         mean = np.bincount(local, z, len(touched)) / n
         var = np.bincount(local, z * z, len(touched)) / n - mean * mean

@@ -230,7 +230,7 @@ def project_to_grid(
     z = pts[inside, 2]
     lab_in = (np.full(z.shape, UNKNOWN_LABEL, np.uint8) if lab is None
               else lab[inside])
-    elev, label, count = _project(cell, z, lab_in, rows * cols)
+    elev, label, count = project_median_rank(cell, z, lab_in, rows * cols)
     grid[ELEVATION] = elev.reshape(rows, cols)
     grid[LABEL] = label.reshape(rows, cols)
     grid[COUNT] = count.reshape(rows, cols)
@@ -238,8 +238,10 @@ def project_to_grid(
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
-def _project(cell, z, lab, n_cells):
-    """Counting sort of the points by cell, then the point of rank n // 2 by height."""
+def project_median_rank(cell, z, lab, n_cells):
+    """Section 3.2 per cell: (elevation, label, count) arrays of length ``n_cells`` from
+    points with flat cell ids ``cell`` (int64), heights ``z`` and labels ``lab``: a
+    counting sort by cell, then the point of rank n // 2 by height (NaN / 255 if empty)."""
     n = cell.shape[0]
     count = np.zeros(n_cells, np.int32)
     for i in range(n):
