@@ -52,6 +52,7 @@ from .curriculum import (
     CurriculumWrapper,
     SeedCycleWrapper,
 )
+from .imitation import warm_start
 from .policy import MarsTTAExtractor
 from .policy_io import export_policy
 from .shaping import GoalShapingWrapper, ShapingParams
@@ -89,6 +90,10 @@ class TrainConfig:
     checkpoint_every_s: float = 300.0
     #: stop (with a final checkpoint) once the run's wall time, resumes included, passes this
     max_wall_time_s: float | None = None
+    #: PPO only: behaviour-clone the goal-seeking controller first (:mod:`marstta.rl.imitation`)
+    #: on this many env steps (all envs together; 0: start from random weights), for epochs
+    warm_start_steps: int = 0
+    warm_start_epochs: int = 10
     #: optimiser (PPO uses n_steps, n_epochs, gae_lambda, clip_range; SAC buffer_size,
     #: learning_starts)
     learning_rate: float = 3e-4
@@ -111,7 +116,7 @@ class TrainConfig:
             raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {self.algo!r}")
         for name in ("total_timesteps", "n_envs", "torch_threads", "max_episode_steps",
                      "episodes_per_terrain", "eval_max_episode_steps", "eval_every_steps",
-                     "batch_size", "n_steps", "n_epochs", "buffer_size"):
+                     "batch_size", "n_steps", "n_epochs", "buffer_size", "warm_start_epochs"):
             positive_int(name, getattr(self, name))
         for name in ("terrain_size_m", "checkpoint_every_s", "learning_rate", "gamma",
                      "clip_range"):
@@ -124,6 +129,11 @@ class TrainConfig:
             raise ValueError("eval_seeds must be a non-empty tuple of ints")
         if not all(isinstance(w, int) and w > 0 for w in (*self.pi_layers, *self.vf_layers)):
             raise ValueError("pi_layers and vf_layers must be positive ints")
+        if isinstance(self.warm_start_steps, bool) or not isinstance(self.warm_start_steps, int) \
+                or self.warm_start_steps < 0:
+            raise ValueError(f"warm_start_steps must be an int >= 0, got {self.warm_start_steps!r}")
+        if self.warm_start_steps and self.algo != "ppo":
+            raise ValueError("warm_start_steps needs algo='ppo'")
         if self.max_wall_time_s is not None:
             positive("max_wall_time_s", self.max_wall_time_s)
         unknown = sorted(set(self.env_kwargs) - {f.name for f in fields(MarsTTAConfig)})
@@ -304,6 +314,10 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
         else:
             venv = VecNormalize(venv, gamma=config.gamma, norm_obs_keys=list(NORM_OBS_KEYS))
             model = _new_model(config, venv)
+            if config.warm_start_steps:
+                mse = warm_start(model, -(-config.warm_start_steps // config.n_envs),
+                                 config.warm_start_epochs)
+                print(f"warm start: mean action fit to the goal-seeking controller, mse {mse:.4f}")
         model.set_logger(configure(str(out / "logs" / f"run_{model.num_timesteps}"),
                                    _logger_formats()))
         meta = {"algo": config.algo, "seed": config.seed, **(metadata or {})}
