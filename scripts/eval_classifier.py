@@ -155,6 +155,31 @@ def table(iou: np.ndarray, test_share: np.ndarray, occurs: np.ndarray) -> list[s
     return rows
 
 
+def weak_classes(conf: np.ndarray, iou: np.ndarray, classes: np.ndarray,
+                 below: float = 0.5) -> list[str]:
+    """One line per class of ``classes`` under ``below`` IoU: its IoU and where most of
+    its pixels went (the largest off-diagonal entry of its confusion row)."""
+    lines = []
+    for c in classes:
+        if iou[c] >= below:
+            continue
+        row = conf[c].astype(np.float64).copy()
+        total = row.sum()
+        row[c] = -1.0
+        other = int(np.argmax(row))
+        lines.append(f"- {CLASS_NAMES[c]}: IoU {100 * iou[c]:.1f} %, "
+                     f"{100 * conf[c, c] / total:.0f} % of its pixels found, "
+                     f"{100 * conf[c, other] / total:.0f} % taken for {CLASS_NAMES[other]}")
+    return lines
+
+
+def dataset_shape(folder: Path) -> tuple[int, int]:
+    """(terrains, images per terrain) of the data set's shards."""
+    shards = [p for p in folder.glob("*_*.npz") if not p.name.endswith(".tmp.npz")]
+    with np.load(shards[0]) as z:
+        return len(shards), int(z["labels"].shape[0])
+
+
 def history(log: Path) -> list[str]:
     """Markdown lines of the validation mIoU by step from a training log, if there."""
     if not log.is_file():
@@ -210,6 +235,8 @@ def main(argv: list[str] | None = None) -> None:
     absent = [CLASS_NAMES[c] for c in range(NUM_CLASSES) if not occurs[c]]
     train = rec.get("train", {})
     rock = iou[2]
+    n_terrains, n_images = dataset_shape(Path(args.data))
+    weak = weak_classes(conf, iou, in_test)
     lines = [
         "# Terrain classifier (paper section 3.2, Table 2 analog)",
         "",
@@ -223,7 +250,8 @@ def main(argv: list[str] | None = None) -> None:
         "Reproduce (data set, training, this page):",
         "",
         "```",
-        "python scripts/make_navcam_dataset.py data/navcam --terrains 50 --images 28",
+        f"python scripts/make_navcam_dataset.py data/navcam --terrains {n_terrains} "
+        f"--images {n_images}",
         "python scripts/train_classifier.py data/navcam --out data/runs/classifier "
         f"--steps {train.get('steps', 'N')} --batch {train.get('batch', 'B')} "
         f"--crop {train.get('crop_px', 'C')} --threads 2  # --resume goes on",
@@ -266,13 +294,8 @@ def main(argv: list[str] | None = None) -> None:
         "",
         "![Predictions](img/classifier_predictions.png)",
         "",
-        "Known limits: ridge's colour is close to soil's (RGB 140, 90, 60 against 158, 104,",
-        "66) and it differs mainly in relief, trace is a shade darker than soil under a dust",
-        "tint and mottling of the",
-        "same size, and holes are 0.1-0.2 m pits (a few pixels at 256 px): the network",
-        "barely separates these three from soil, which keeps the mIoU far under the target",
-        "(the texture sets how separable the classes are, `envs/textures.py`).",
-        "",
+        *(["Classes under 50 % IoU, and where their pixels went:", "", *weak, ""] if weak
+          else ["Every class present scores at least 50 % IoU.", ""]),
         *history(Path(args.run) / "log.jsonl"),
         "The numbers are on the simulator's own images, whose classes differ in colour and",
         "texture statistics by construction; they say the network fits this simulator, not",
