@@ -41,30 +41,32 @@ _EPS = 1e-9
 
 
 @njit(cache=True, inline="always")
-def _slot(keys: np.ndarray, key: int) -> int:
-    mask = keys.shape[0] - 1
+def _slot(table: np.ndarray, key: int) -> int:
+    """Row of ``key`` in the open-addressing hash ``table`` (capacity a power of two,
+    rows (key, value), key -1 empty), or of the empty row where it belongs."""
+    mask = table.shape[0] - 1
     h = key * _HASH_MUL
     i = (h ^ (h >> 29)) & mask
-    while keys[i] != -1 and keys[i] != key:
+    while table[i, 0] != -1 and table[i, 0] != key:
         i = (i + 1) & mask
     return i
 
 
 @njit(cache=True)
-def _rehash(keys: np.ndarray, vals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    nk = np.full(2 * keys.shape[0], -1, dtype=np.int64)
-    nv = np.empty(2 * keys.shape[0], dtype=np.int64)
-    for i in range(keys.shape[0]):
-        if keys[i] != -1:
-            j = _slot(nk, keys[i])
-            nk[j] = keys[i]
-            nv[j] = vals[i]
-    return nk, nv
+def _rehash(table: np.ndarray) -> np.ndarray:
+    """The rows of ``table`` in a table of twice the capacity."""
+    out = np.full((2 * table.shape[0], 2), -1, dtype=np.int64)
+    for i in range(table.shape[0]):
+        if table[i, 0] != -1:
+            j = _slot(out, table[i, 0])
+            out[j, 0], out[j, 1] = table[i, 0], table[i, 1]
+    return out
 
 
 @njit(cache=True)
 def _grow(a: np.ndarray) -> np.ndarray:
-    out = np.empty(2 * a.shape[0], dtype=a.dtype)
+    """A copy of ``a`` with twice the rows."""
+    out = np.empty((2 * a.shape[0],) + a.shape[1:], dtype=a.dtype)
     out[:a.shape[0]] = a
     return out
 
@@ -155,36 +157,40 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     parents of ``end_node`` (primitive ``node_prim`` from its parent) followed by the
     Dubins shot when ``shot_word >= 0``. On timeout ``end_node`` is the expanded node
     closest to the goal by the heuristic. ``max_time_s`` counts from the loop's start
-    (not the JIT compilation)."""
+    (not the JIT compilation).
+
+    A node is one row of ``nodes`` (x, y, yaw in [0, 2 pi), g, f) and of ``links``
+    (parent, primitive), so that a pop or an update touches one cache line of each;
+    the closed set is an open-addressing hash of rows (key, node)."""
     with numba.objmode(t_start="float64"):
         t_start = time.perf_counter()
     n_prims, n_samples = prim_samples.shape[0], prim_samples.shape[1]
     rows, cols = cost.shape
     radius, free_rad, fblock = fp[3], fp[6], fp[7]
+    inv_res, inv_bin = 1.0 / res, 1.0 / bin_size
+    two_pi = 2.0 * math.pi
     cap = 1 << 14
-    nx, ny, nyaw = np.empty(cap), np.empty(cap), np.empty(cap)
-    ng, nf = np.empty(cap), np.empty(cap)
-    npar = np.empty(cap, dtype=np.int64)
-    nprim = np.empty(cap, dtype=np.int64)
+    nodes = np.empty((cap, 5))
+    links = np.empty((cap, 2), dtype=np.int64)
     nclosed = np.empty(cap, dtype=np.bool_)
-    hkeys = np.full(1 << 15, -1, dtype=np.int64)
-    hvals = np.empty(1 << 15, dtype=np.int64)
+    table = np.full((1 << 15, 2), -1, dtype=np.int64)
     keys, items = heap_new(cap)
     size = 0
     bins_x = int(cost.shape[1] * res / bin_size) + 1
-    dyaw_bin = 2.0 * math.pi / n_headings
+    dyaw_bin = two_pi / n_headings
 
     h0 = h_weight * _heuristic(sx, sy, gx, gy, res, ox, oy, hdist, hblock, hcell)
     if not np.isfinite(h0):
-        return (NO_PATH, -1, -1, 0.0, 0.0, 0.0, 0, nx[:0], ny[:0], nyaw[:0], npar[:0],
-                nprim[:0])
-    nx[0], ny[0], nyaw[0], ng[0], nf[0], npar[0], nprim[0] = sx, sy, syaw, 0.0, h0, -1, -1
+        e = np.empty(0)
+        return NO_PATH, -1, -1, 0.0, 0.0, 0.0, 0, e, e, e, links[:0, 0], links[:0, 1]
+    nodes[0, 0], nodes[0, 1], nodes[0, 2], nodes[0, 3], nodes[0, 4] = sx, sy, syaw, 0.0, h0
+    links[0, 0], links[0, 1] = -1, -1
     nclosed[0] = False
     n_nodes = 1
-    b0 = ((int((sy - oy) / bin_size) * bins_x + int((sx - ox) / bin_size)) * n_headings
-          + int(round((syaw % (2.0 * math.pi)) / dyaw_bin)) % n_headings)
-    j = _slot(hkeys, b0)
-    hkeys[j], hvals[j] = b0, 0
+    b0 = ((int((sy - oy) * inv_bin) * bins_x + int((sx - ox) * inv_bin)) * n_headings
+          + int(round((syaw % two_pi) / dyaw_bin)) % n_headings)
+    j = _slot(table, b0)
+    table[j, 0], table[j, 1] = b0, 0
     n_keys = 1
     size = heap_push(keys, items, size, h0, 0)
 
@@ -204,17 +210,17 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 status, end_node = OK, shot_node
                 break
             continue
-        if nclosed[item] or f > nf[item] + _EPS:
+        if nclosed[item] or f > nodes[item, 4] + _EPS:
             continue
         nclosed[item] = True
         expansions += 1
-        x, y, yaw, g = nx[item], ny[item], nyaw[item], ng[item]
+        x, y, yaw, g = nodes[item, 0], nodes[item, 1], nodes[item, 2], nodes[item, 3]
         dist = math.hypot(x - gx, y - gy)
-        yaw_err = abs((yaw - gyaw + math.pi) % (2.0 * math.pi) - math.pi)
-        if dist <= tol_pos and (not has_gyaw or yaw_err <= tol_yaw):
+        if dist <= tol_pos and (
+                not has_gyaw or abs((yaw - gyaw + math.pi) % two_pi - math.pi) <= tol_yaw):
             status, end_node, shot_w = OK, item, -1
             break
-        hh = nf[item] - g
+        hh = nodes[item, 4] - g
         if hh < best_h:
             best_h, best_node = hh, item
         if expansions >= max_expansions:
@@ -226,7 +232,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             if now - t_start > max_time_s:
                 status, end_node = TIMEOUT, best_node
                 break
-        steer_parent = prim_steer[nprim[item]] if nprim[item] >= 0 else 0.0
+        steer_parent = prim_steer[links[item, 1]] if links[item, 1] >= 0 else 0.0
         if dist <= analytic_max_dist and (expansions - 1) % analytic_every == 0:
             target_yaw = gyaw if has_gyaw else math.atan2(gy - y, gx - x)
             ok, c_shot, w, l0, l1, l2 = score_shot(
@@ -246,8 +252,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 dx, dy = prim_samples[p, i, 0], prim_samples[p, i, 1]
                 px = x + c0 * dx - s0 * dy
                 py = y + s0 * dx + c0 * dy
-                pyaw = yaw + prim_samples[p, i, 2]
-                u, v = (px - ox) / res, (py - oy) / res
+                u, v = (px - ox) * inv_res, (py - oy) * inv_res
                 if u < 0.0 or v < 0.0 or u >= cols or v >= rows:
                     valid = False
                     break
@@ -259,48 +264,48 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 acc += 1.0 + cost_weight * c
                 # the clearance bound inline: a call passing arrays costs refcounting
                 if (prim_check[i] and free_rad[ci // fblock, cj // fblock] <= radius
-                        and _collides(px, py, pyaw, fp)):
+                        and _collides(px, py, yaw + prim_samples[p, i, 2], fp)):
                     valid = False
                     break
             if not valid:
                 continue
+            pyaw = yaw + prim_samples[p, n_samples - 1, 2]
+            if pyaw < 0.0 or pyaw >= two_pi:
+                pyaw = pyaw % two_pi
+            key = ((int((py - oy) * inv_bin) * bins_x + int((px - ox) * inv_bin)) * n_headings
+                   + int(round(pyaw / dyaw_bin)) % n_headings)
+            j = _slot(table, key)
+            node = table[j, 1]
             edge = acc * sample_ds
             if prim_dir[p] < 0.0:
                 edge *= reverse_weight
             edge += prim_steer_cost[p] + steer_change_weight * abs(prim_steer[p] - steer_parent)
             gc = g + edge
+            if node >= 0 and (nclosed[node] or gc >= nodes[node, 3] - _EPS):
+                continue
             hc = h_weight * _heuristic(px, py, gx, gy, res, ox, oy, hdist, hblock, hcell)
             if not np.isfinite(hc):
                 continue
-            pyaw = pyaw % (2.0 * math.pi)
-            key = ((int((py - oy) / bin_size) * bins_x + int((px - ox) / bin_size)) * n_headings
-                   + int(round(pyaw / dyaw_bin)) % n_headings)
-            j = _slot(hkeys, key)
-            if hkeys[j] == key:
-                node = hvals[j]
-                if nclosed[node] or gc >= ng[node] - _EPS:
-                    continue
-            else:
-                if n_nodes == nx.shape[0]:
-                    nx, ny, nyaw = _grow(nx), _grow(ny), _grow(nyaw)
-                    ng, nf, npar = _grow(ng), _grow(nf), _grow(npar)
-                    nprim, nclosed = _grow(nprim), _grow(nclosed)
+            if node < 0:
+                if n_nodes == nodes.shape[0]:
+                    nodes, links, nclosed = _grow(nodes), _grow(links), _grow(nclosed)
                 node = n_nodes
                 n_nodes += 1
-                hkeys[j], hvals[j] = key, node
+                table[j, 0], table[j, 1] = key, node
                 n_keys += 1
-                if 2 * n_keys > hkeys.shape[0]:
-                    hkeys, hvals = _rehash(hkeys, hvals)
-            nx[node], ny[node], nyaw[node] = px, py, pyaw
-            ng[node], nf[node] = gc, gc + hc
-            npar[node], nprim[node], nclosed[node] = item, p, False
+                if 2 * n_keys > table.shape[0]:
+                    table = _rehash(table)
+            nodes[node, 0], nodes[node, 1], nodes[node, 2] = px, py, pyaw
+            nodes[node, 3], nodes[node, 4] = gc, gc + hc
+            links[node, 0], links[node, 1], nclosed[node] = item, p, False
             size = heap_push(keys, items, size, gc + hc, node)
     if status == NO_PATH and np.isfinite(best_shot):
         status, end_node = OK, shot_node  # open list drained with a shot queued
     if status != OK:
         shot_w = -1
     return (status, end_node, shot_w, shot_l0, shot_l1, shot_l2, expansions,
-            nx[:n_nodes], ny[:n_nodes], nyaw[:n_nodes], npar[:n_nodes], nprim[:n_nodes])
+            nodes[:n_nodes, 0].copy(), nodes[:n_nodes, 1].copy(), nodes[:n_nodes, 2].copy(),
+            links[:n_nodes, 0].copy(), links[:n_nodes, 1].copy())
 
 
 @njit(cache=True)
