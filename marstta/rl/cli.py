@@ -34,8 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--stages", default=None, metavar="D:MIN:MAX,...",
                    help="curriculum stages, e.g. easy:8:12,medium:8:15 (default: "
                         "easy:8:12,easy:8:15,medium:8:15)")
-    p.add_argument("--curriculum-success", type=float, default=0.7,
-                   help="success rate that moves the curriculum on (default: 0.7)")
+    p.add_argument("--curriculum-success", type=float,
+                   default=CurriculumParams.success_to_advance,
+                   help="success rate that moves the curriculum on "
+                        f"(default: {CurriculumParams.success_to_advance})")
     p.add_argument("--curriculum-window", type=int, default=100,
                    help="episodes the success rate is measured over (default: 100)")
     p.add_argument("--shaping-distance", type=float, default=ShapingParams.distance_weight,
@@ -72,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
             stages=DEFAULT_STAGES if args.stages is None else parse_stages(args.stages),
             success_to_advance=args.curriculum_success, window=args.curriculum_window),
         shaping=ShapingParams(args.shaping_distance, args.shaping_bearing))
+    if args.algo != "ppo":  # the warm start is PPO's
+        overrides.setdefault("warm_start_steps", 0)
     config = replace(config, **overrides)
     command = shlex.join(["scripts/train_rl.py", *sys.argv[1:]])
     train(config, args.out, resume=args.resume, metadata={"command": command})

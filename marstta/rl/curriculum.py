@@ -68,7 +68,7 @@ class CurriculumParams:
     episodes of the current stage (at least ``window`` of them)."""
 
     stages: tuple[CurriculumStage, ...] = DEFAULT_STAGES
-    success_to_advance: float = 0.7
+    success_to_advance: float = 0.5
     window: int = 100
 
     def __post_init__(self) -> None:

@@ -76,14 +76,14 @@ class TrainConfig:
     torch_threads: int = 1
     #: env: terrain side (m, small terrains reset faster), episode cap, MarsTTAConfig overrides
     terrain_size_m: float = 24.0
-    max_episode_steps: int = 300
+    max_episode_steps: int = 400
     episodes_per_terrain: int = 4
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     curriculum: CurriculumParams = field(default_factory=CurriculumParams)
     #: training-only reward shaping (:mod:`marstta.rl.shaping`)
     shaping: ShapingParams = field(default_factory=ShapingParams)
     #: held-out evaluation: seeds (one episode each), task, frequency (total env steps)
-    eval_seeds: tuple[int, ...] = (800, 801, 802, 803, 804)
+    eval_seeds: tuple[int, ...] = tuple(range(800, 810))
     eval_stage: CurriculumStage = CurriculumStage("easy", 8.0, 15.0)
     eval_max_episode_steps: int = 750
     eval_every_steps: int = 20_000
@@ -92,12 +92,12 @@ class TrainConfig:
     max_wall_time_s: float | None = None
     #: PPO only: behaviour-clone the goal-seeking controller first (:mod:`marstta.rl.imitation`)
     #: on this many env steps (all envs together; 0: start from random weights), for epochs
-    warm_start_steps: int = 0
+    warm_start_steps: int = 10_000
     warm_start_epochs: int = 10
     #: optimiser (PPO uses n_steps, n_epochs, gae_lambda, clip_range; SAC buffer_size,
     #: learning_starts)
-    learning_rate: float = 3e-4
-    gamma: float = 0.99
+    learning_rate: float = 1e-4
+    gamma: float = 0.995
     batch_size: int = 256
     n_steps: int = 1024
     n_epochs: int = 5
@@ -105,7 +105,7 @@ class TrainConfig:
     clip_range: float = 0.2
     ent_coef: float = 0.0
     #: initial log standard deviation of PPO's Gaussian actions (0: std 1 on [-1, 1])
-    log_std_init: float = -0.5
+    log_std_init: float = -1.0
     buffer_size: int = 20_000
     learning_starts: int = 1_000
     pi_layers: tuple[int, ...] = (64, 64)

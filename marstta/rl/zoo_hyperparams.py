@@ -1,5 +1,5 @@
 """RL Zoo hyperparameters for ``MarsTTA-v0`` (the same PPO and SAC setups as
-:mod:`marstta.rl.train`, without its curriculum)::
+:mod:`marstta.rl.train`, without its curriculum, shaping and warm start)::
 
     python -m rl_zoo3.train --algo ppo --env MarsTTA-v0 --gym-packages marstta \\
         --conf-file marstta.rl.zoo_hyperparams

@@ -27,7 +27,7 @@ QUICK = TrainConfig(
     total_timesteps=2048, seed=3, n_envs=1, subprocess=False, terrain_size_m=16.0,
     max_episode_steps=80, episodes_per_terrain=4, n_steps=512, batch_size=128, n_epochs=2,
     eval_seeds=(800,), eval_stage=CurriculumStage("easy", 2.0, 4.0), eval_max_episode_steps=40,
-    eval_every_steps=1024, checkpoint_every_s=3600.0,
+    eval_every_steps=1024, checkpoint_every_s=3600.0, warm_start_steps=128, warm_start_epochs=2,
     curriculum=CurriculumParams(STAGES, success_to_advance=0.0, window=1))
 
 
@@ -71,7 +71,8 @@ def test_monitor_records_the_safety_counts_and_curriculum_moves_on(run):
         next(f)  # the JSON header line
         rows = list(csv.DictReader(f))
     assert rows and set(INFO_KEYWORDS) <= set(rows[0])
-    assert sum(int(r["l"]) for r in rows) <= QUICK.total_timesteps
+    # the teacher's warm-start episodes are monitored too
+    assert sum(int(r["l"]) for r in rows) <= QUICK.total_timesteps + QUICK.warm_start_steps
     state = json.loads((out / "checkpoints" / "state.json").read_text())
     assert state["curriculum_stage"] == 1  # success_to_advance 0: moves on after 1 episode
     assert state["timesteps"] == QUICK.total_timesteps and state["command"] == "test"
