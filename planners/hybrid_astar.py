@@ -1,9 +1,10 @@
 """Hybrid A* search on a TTA-GEP cost map (paper section 3.4, equations 13-17).
 
 States are continuous poses (x, y, yaw); the closed set bins them into square cells of
-``bin_size_m`` and ``num_headings`` heading bins (a sparse open-addressing hash, never a
-dense x * y * heading array). A node keeps the best continuous pose that reached its
-bin. Children are the forward arcs of :mod:`.motion`; an edge costs (equation 15)
+``bin_size_m`` and ``num_headings`` heading bins (an index paged by tiles of bins, filled
+as the search reaches them: never a dense x * y * heading array). A node keeps the best
+continuous pose that reached its bin. Children are the forward arcs of :mod:`.motion`;
+an edge costs (equation 15)
 
     g(child) = g(parent) + sum_i ds * (1 + cost_weight * C_GEP(cell_i))
                + steer_weight * |phi| + steer_change_weight * |phi - phi_parent|
@@ -35,32 +36,36 @@ from .motion import Primitives, build_primitives
 from .params import PlannerParams
 from .result import NO_PATH, OK, STATUSES, TIMEOUT, PlanResult
 
-_HASH_MUL = -7046029254386353131  # 0x9E3779B97F4A7C15 as a signed 64-bit integer
+_TILE_BITS = 3  # the closed set pages tiles of 8 x 8 bins (all headings)
+_TILE = 1 << _TILE_BITS
+_TILE_MASK = _TILE - 1
 _TIME_CHECK_EVERY = 1024
 _EPS = 1e-9
 
 
 @njit(cache=True, inline="always")
-def _slot(table: np.ndarray, key: int) -> int:
-    """Row of ``key`` in the open-addressing hash ``table`` (capacity a power of two,
-    rows (key, value), key -1 empty), or of the empty row where it belongs."""
-    mask = table.shape[0] - 1
-    h = key * _HASH_MUL
-    i = (h ^ (h >> 29)) & mask
-    while table[i, 0] != -1 and table[i, 0] != key:
-        i = (i + 1) & mask
-    return i
+def _bin_slot(pages: np.ndarray, bx: int, by: int, heading: int, tiles_x: int,
+              n_headings: int) -> int:
+    """Index in ``pool`` of the bin (bx, by, heading), or -1 when its tile has no page."""
+    page = pages[(by >> _TILE_BITS) * tiles_x + (bx >> _TILE_BITS)]
+    if page < 0:
+        return -1
+    local = (by & _TILE_MASK) << _TILE_BITS | (bx & _TILE_MASK)
+    return (page * (_TILE * _TILE) + local) * n_headings + heading
 
 
 @njit(cache=True)
-def _rehash(table: np.ndarray) -> np.ndarray:
-    """The rows of ``table`` in a table of twice the capacity."""
-    out = np.full((2 * table.shape[0], 2), -1, dtype=np.int64)
-    for i in range(table.shape[0]):
-        if table[i, 0] != -1:
-            j = _slot(out, table[i, 0])
-            out[j, 0], out[j, 1] = table[i, 0], table[i, 1]
-    return out
+def _new_page(pages: np.ndarray, pool: np.ndarray, n_pages: int, bx: int, by: int,
+              tiles_x: int, n_headings: int) -> np.ndarray:
+    """Give the tile of bin (bx, by) page ``n_pages``; returns the pool, grown when full
+    (new entries -1)."""
+    pages[(by >> _TILE_BITS) * tiles_x + (bx >> _TILE_BITS)] = n_pages
+    size = _TILE * _TILE * n_headings
+    if (n_pages + 1) * size > pool.shape[0]:
+        grown = np.full(2 * pool.shape[0], -1, dtype=pool.dtype)
+        grown[:pool.shape[0]] = pool
+        return grown
+    return pool
 
 
 @njit(cache=True)
@@ -160,8 +165,11 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     (not the JIT compilation).
 
     A node is one row of ``nodes`` (x, y, yaw in [0, 2 pi), g, f) and of ``links``
-    (parent, primitive), so that a pop or an update touches one cache line of each;
-    the closed set is an open-addressing hash of rows (key, node)."""
+    (parent, primitive), so that a pop or an update touches one cache line of each.
+    The bins index nodes through pages: a tile of 8 x 8 bins gets a page of
+    ``64 * n_headings`` node indices in ``pool`` the first time a node lands in it, so
+    memory follows the explored area and the children of a node, in the same or a
+    neighbouring tile, are looked up without hashing and mostly in cache."""
     with numba.objmode(t_start="float64"):
         t_start = time.perf_counter()
     n_prims, n_samples = prim_samples.shape[0], prim_samples.shape[1]
@@ -173,10 +181,14 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     nodes = np.empty((cap, 5))
     links = np.empty((cap, 2), dtype=np.int64)
     nclosed = np.empty(cap, dtype=np.bool_)
-    table = np.full((1 << 15, 2), -1, dtype=np.int64)
+    bins_x = int(cost.shape[1] * res / bin_size) + 1
+    bins_y = int(cost.shape[0] * res / bin_size) + 1
+    tiles_x = (bins_x + _TILE - 1) >> _TILE_BITS
+    pages = np.full(tiles_x * ((bins_y + _TILE - 1) >> _TILE_BITS), -1, dtype=np.int32)
+    pool = np.full(16 * _TILE * _TILE * n_headings, -1, dtype=np.int32)
+    n_pages = 0
     keys, items = heap_new(cap)
     size = 0
-    bins_x = int(cost.shape[1] * res / bin_size) + 1
     dyaw_bin = two_pi / n_headings
 
     h0 = h_weight * _heuristic(sx, sy, gx, gy, res, ox, oy, hdist, hblock, hcell)
@@ -187,11 +199,11 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     links[0, 0], links[0, 1] = -1, -1
     nclosed[0] = False
     n_nodes = 1
-    b0 = ((int((sy - oy) * inv_bin) * bins_x + int((sx - ox) * inv_bin)) * n_headings
-          + int(round((syaw % two_pi) / dyaw_bin)) % n_headings)
-    j = _slot(table, b0)
-    table[j, 0], table[j, 1] = b0, 0
-    n_keys = 1
+    bx, by = int((sx - ox) * inv_bin), int((sy - oy) * inv_bin)
+    pool = _new_page(pages, pool, n_pages, bx, by, tiles_x, n_headings)
+    n_pages += 1
+    pool[_bin_slot(pages, bx, by, int(round((syaw % two_pi) / dyaw_bin)) % n_headings,
+                   tiles_x, n_headings)] = 0
     size = heap_push(keys, items, size, h0, 0)
 
     best_shot = np.inf
@@ -272,10 +284,10 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             pyaw = yaw + prim_samples[p, n_samples - 1, 2]
             if pyaw < 0.0 or pyaw >= two_pi:
                 pyaw = pyaw % two_pi
-            key = ((int((py - oy) * inv_bin) * bins_x + int((px - ox) * inv_bin)) * n_headings
-                   + int(round(pyaw / dyaw_bin)) % n_headings)
-            j = _slot(table, key)
-            node = table[j, 1]
+            bx, by = int((px - ox) * inv_bin), int((py - oy) * inv_bin)
+            heading = int(round(pyaw / dyaw_bin)) % n_headings
+            j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
+            node = pool[j] if j >= 0 else -1
             edge = acc * sample_ds
             if prim_dir[p] < 0.0:
                 edge *= reverse_weight
@@ -289,12 +301,13 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             if node < 0:
                 if n_nodes == nodes.shape[0]:
                     nodes, links, nclosed = _grow(nodes), _grow(links), _grow(nclosed)
+                if j < 0:
+                    pool = _new_page(pages, pool, n_pages, bx, by, tiles_x, n_headings)
+                    n_pages += 1
+                    j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
                 node = n_nodes
                 n_nodes += 1
-                table[j, 0], table[j, 1] = key, node
-                n_keys += 1
-                if 2 * n_keys > table.shape[0]:
-                    table = _rehash(table)
+                pool[j] = node
             nodes[node, 0], nodes[node, 1], nodes[node, 2] = px, py, pyaw
             nodes[node, 3], nodes[node, 4] = gc, gc + hc
             links[node, 0], links[node, 1], nclosed[node] = item, p, False
