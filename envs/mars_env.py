@@ -123,6 +123,16 @@ class MarsTTAConfig:
     render_height: int = 480
     reward: RewardWeights = field(default_factory=RewardWeights)
 
+    @classmethod
+    def with_overrides(cls, base: MarsTTAConfig | None = None, **overrides: Any) -> MarsTTAConfig:
+        """``base`` (default: the defaults) with ``overrides``; an unknown name or a bad
+        value raises ``ValueError``."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(overrides) - names)
+        if unknown:
+            raise ValueError(f"unknown MarsTTAEnv arguments {unknown}; valid are {sorted(names)}")
+        return replace(cls() if base is None else base, **overrides)
+
     def __post_init__(self) -> None:
         for name in ("terrain_size_m", "terrain_resolution_m", "physics_resolution_m",
                      "timestep_s", "control_dt_s", "max_speed_mps", "goal_distance_min_m",
@@ -268,12 +278,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, "
                              f"got {render_mode!r}")
-        base = MarsTTAConfig() if config is None else config
-        names = {f.name for f in fields(MarsTTAConfig)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise ValueError(f"unknown MarsTTAEnv arguments {unknown}; valid are {sorted(names)}")
-        self.config = replace(base, **overrides)
+        self.config = MarsTTAConfig.with_overrides(config, **overrides)
         self.render_mode = render_mode
         cfg = self.config
         self._n_sub = max(1, int(round(cfg.control_dt_s / cfg.timestep_s)))

@@ -90,9 +90,14 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
         unknown = sorted(set(agents) - set(available_agents()))
         if unknown:
             raise ValueError(f"unknown agents {unknown}; available: {available_agents()}")
+        from marstta.envs.mars_env import MarsTTAConfig
+
         env = _parse_assignments(args.env, "--env")
         if args.classifier is not None:
             env["classifier"] = args.classifier
+        # bad settings fail here, not once per episode inside the workers
+        MarsTTAConfig.with_overrides(difficulty=args.difficulty, perception=args.perception,
+                                     **env)
         specs = make_specs(agents, parse_seeds(args.seeds), difficulty=args.difficulty,
                            perception=args.perception, env=env)
         out = Path(args.out)
