@@ -4,11 +4,13 @@ A PPO policy that starts from random weights drives with a mean speed of zero: i
 in place and takes most of a 2-hour budget to learn to drive at the goal at all.
 :func:`warm_start` rolls :func:`goal_seeking_action` (the ``straight`` benchmark agent's
 control law: full speed, steering ``gain * bearing / theta_ma`` clipped to [-1, 1]) in the
-training envs, then fits the policy's mean action to it by least squares (the log standard
-deviation, the exploration, is left alone) and the value head to the teacher's discounted
-returns, so that PPO's first advantages come from a critic that knows the policy rather
-than from random weights, which would drag the cloned policy off. PPO then improves on it
-with the map patch, which the controller ignores. The teacher's steps update the
+training envs, with Gaussian noise on the actions it executes (not on the ones it is cloned
+on: DART, Laskey et al. 2017) so that the data also covers the states off its own track
+that the clone will drift into, then fits the policy's mean action to it by least squares
+(the log standard deviation, the exploration, is left alone) and the value head to the
+teacher's discounted returns, so that PPO's first advantages come from a critic that knows
+the policy rather than from random weights, which would drag the cloned policy off. PPO then
+improves on it with the map patch, which the controller ignores. The teacher's steps update the
 ``VecNormalize`` statistics but are not counted in the model's timesteps.
 """
 
@@ -22,6 +24,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
 from marstta.envs.rover import GEOMETRY
+from marstta.tta.validation import non_negative
 
 from .checks import positive_int
 
@@ -46,21 +49,26 @@ def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> 
     return out
 
 
-def teacher_rollouts(venv: VecNormalize, n_steps: int, gamma: float
+def teacher_rollouts(venv: VecNormalize, n_steps: int, gamma: float, noise_std: float = 0.0,
+                     rng: np.random.Generator | None = None
                      ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
-    """Drive ``venv`` with :func:`goal_seeking_action` for ``n_steps`` steps of each env.
+    """Drive ``venv`` with :func:`goal_seeking_action` plus Gaussian noise of ``noise_std``
+    (clipped to [-1, 1]; ``rng`` draws it) for ``n_steps`` steps of each env.
 
     Returns the raw (unnormalised) observations, a dict of (n_steps * n_envs, ...) arrays,
-    the teacher's actions (n_steps * n_envs, 2) and the discounted returns of ``venv``'s
+    the teacher's noise-free actions (n_steps * n_envs, 2) and the discounted returns of ``venv``'s
     (normalised) rewards (n_steps * n_envs,), all in time-major order.
     """
     n_steps = positive_int("n_steps", n_steps)
+    non_negative("noise_std", noise_std)
+    rng = np.random.default_rng(0) if rng is None else rng
     venv.reset()
     observations, actions, rewards, dones = [], [], [], []
     for _ in range(n_steps):
         raw = venv.get_original_obs()
         action = goal_seeking_action(raw["goal"])
-        _, reward, done, _ = venv.step(action)
+        noisy = np.clip(action + noise_std * rng.standard_normal(action.shape), -1.0, 1.0)
+        _, reward, done, _ = venv.step(noisy.astype(np.float32))
         observations.append(raw)
         actions.append(action)
         rewards.append(reward)
@@ -100,11 +108,13 @@ def clone(model: PPO, obs: dict[str, np.ndarray], actions: np.ndarray, returns: 
     return float(np.mean(losses))
 
 
-def warm_start(model: PPO, n_steps: int, epochs: int) -> float:
+def warm_start(model: PPO, n_steps: int, epochs: int, noise_std: float = 0.0) -> float:
     """Roll the teacher for ``n_steps`` steps per env in ``model``'s (VecNormalize) env, then
-    :func:`clone` it (actions and values); returns the mean action's final squared error."""
+    :func:`clone` it (actions and values); ``noise_std``: the teacher's action noise;
+    returns the mean action's final squared error."""
     venv = model.get_vec_normalize_env()
     if venv is None:
         raise ValueError("warm_start needs a model trained under VecNormalize")
-    raw, actions, returns = teacher_rollouts(venv, n_steps, model.gamma)
+    raw, actions, returns = teacher_rollouts(venv, n_steps, model.gamma, noise_std,
+                                             np.random.default_rng(model.seed))
     return clone(model, venv.normalize_obs(raw), actions, returns, epochs, model.batch_size)

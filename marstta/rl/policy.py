@@ -11,11 +11,16 @@ key            shape         used as
 ``state``      (B, 13)       only :data:`STATE_FEATURES` (roll, pitch, body-frame
                              velocities): absolute position and heading do not generalise
                              across terrains
-``goal``       (B, 3)        goal forward, left, distance (m) in the heading frame
+``goal``       (B, 3)        goal forward, left, distance (m) in the heading frame, raw;
+                             read as :func:`goal_features`: the bearing's cosine and sine
+                             and the distance over ``distance_scale_m``
 =============  ============  ===========================================================
 
-``state`` and ``goal`` arrive normalised by ``VecNormalize`` (the map patch is not
-normalised: its units are already metres and [0, 1]).
+Only ``state`` arrives normalised by ``VecNormalize``. The map patch is already in metres
+and [0, 1]; the goal is read as its bearing (cos, sin) because a mean and variance
+normalisation of (forward, left) leaves the bearing a hard function to learn, and the
+bearing is what the steering has to follow (an earlier policy under-steered near the goal
+and circled it).
 
 CNN (N = 32): conv 5x5/2 -> 16 x 16 x 16, conv 3x3/2 -> 32 x 8 x 8, conv 3x3/2 -> 32 x 4 x 4,
 flatten, linear -> ``map_features``. MLP: ``len(STATE_FEATURES) + 3`` -> ``vector_features``
@@ -58,22 +63,35 @@ def _check_space(observation_space: gym.Space) -> int:
     return int(shape[1])
 
 
+def goal_features(goal: torch.Tensor, distance_scale_m: float) -> torch.Tensor:
+    """(B, 3) goal (forward, left, distance; m) -> (B, 3): cos and sin of the goal's bearing
+    from the heading, distance / ``distance_scale_m``."""
+    distance = torch.linalg.vector_norm(goal[:, :2], dim=1, keepdim=True)
+    unit = goal[:, :2] / distance.clamp_min(1e-6)
+    return torch.cat([unit, distance / distance_scale_m], dim=1)
+
+
 class MarsTTAExtractor(BaseFeaturesExtractor):
     """Features of a ``MarsTTA-v0`` observation (see the module docstring for the shapes).
 
     ``map_features``, ``vector_features``: widths of the two branches;
-    ``elevation_clip_m``: elevations beyond +- this (m) are clipped before the CNN.
+    ``elevation_clip_m``: elevations beyond +- this (m) are clipped before the CNN;
+    ``distance_scale_m``: the goal distance is divided by this (m).
     """
 
     def __init__(self, observation_space: gym.spaces.Dict, map_features: int = 128,
-                 vector_features: int = 64, elevation_clip_m: float = 1.0) -> None:
+                 vector_features: int = 64, elevation_clip_m: float = 1.0,
+                 distance_scale_m: float = 10.0) -> None:
         n = _check_space(observation_space)
         map_features = positive_int("map_features", map_features)
         vector_features = positive_int("vector_features", vector_features)
         if not elevation_clip_m > 0:
             raise ValueError(f"elevation_clip_m must be positive, got {elevation_clip_m!r}")
+        if not distance_scale_m > 0:
+            raise ValueError(f"distance_scale_m must be positive, got {distance_scale_m!r}")
         super().__init__(observation_space, features_dim=int(map_features + vector_features))
         self.elevation_clip_m = float(elevation_clip_m)
+        self.distance_scale_m = float(distance_scale_m)
         self.cnn = nn.Sequential(
             nn.Conv2d(MAP_CHANNELS, 16, 5, stride=2, padding=2), nn.ReLU(),
             nn.Conv2d(16, 32, 3, stride=2, padding=1), nn.ReLU(),
@@ -95,5 +113,5 @@ class MarsTTAExtractor(BaseFeaturesExtractor):
         clip = self.elevation_clip_m
         patch = torch.cat([patch[:, :1].clamp(-clip, clip), patch[:, 1:]], dim=1)
         vector = torch.cat([observations["state"].index_select(1, self.state_index),
-                            observations["goal"]], dim=1)
+                            goal_features(observations["goal"], self.distance_scale_m)], dim=1)
         return torch.cat([self.map_head(self.cnn(patch)), self.mlp(vector)], dim=1)

@@ -36,7 +36,7 @@ from marstta.tta.validation import positive
 
 from .policy import GOAL_SIZE, MAP_CHANNELS, STATE_SIZE, MarsTTAExtractor
 
-FORMAT = "marstta-policy/1"
+FORMAT = "marstta-policy/2"  # 2: the goal is read raw, as its bearing (policy.goal_features)
 _POLICY_CLASSES: dict[str, type[BasePolicy]] = {
     "ppo": MultiInputActorCriticPolicy,
     "sac": SACMultiInputPolicy,
@@ -118,7 +118,8 @@ def export_policy(model: BaseAlgorithm, vec_normalize: VecNormalize | None, path
         "net_arch": policy.net_arch,
         "extractor": {"map_features": extractor.map_head[0].out_features,
                       "vector_features": extractor.mlp[-2].out_features,
-                      "elevation_clip_m": extractor.elevation_clip_m},
+                      "elevation_clip_m": extractor.elevation_clip_m,
+                      "distance_scale_m": extractor.distance_scale_m},
         "map_patch_cells": int(policy.observation_space["local_map"].shape[1]),
         "obs_norm": norm,
         "state_dict": {k: v.detach().cpu().clone() for k, v in policy.state_dict().items()},

@@ -42,7 +42,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 
 import marstta  # noqa: F401  (registers MarsTTA-v0 in the worker processes too)
 from marstta.envs.mars_env import MarsTTAConfig
-from marstta.tta.validation import positive
+from marstta.tta.validation import non_negative, positive
 
 from .checks import positive_int
 from .curriculum import (
@@ -59,8 +59,9 @@ from .shaping import GoalShapingWrapper, ShapingParams
 
 #: Episode statistics Monitor records (besides return and length).
 INFO_KEYWORDS = ("collisions", "rolled_over", "entrapped", "is_success")
-#: Only these observation keys are normalised (the map patch is in metres and [0, 1]).
-NORM_OBS_KEYS = ("state", "goal")
+#: Only these observation keys are normalised (the map patch is in metres and [0, 1], the
+#: goal is read as its bearing and distance: :func:`marstta.rl.policy.goal_features`).
+NORM_OBS_KEYS = ("state",)
 ALGOS = {"ppo": PPO, "sac": SAC}
 
 
@@ -91,9 +92,11 @@ class TrainConfig:
     #: stop (with a final checkpoint) once the run's wall time, resumes included, passes this
     max_wall_time_s: float | None = None
     #: PPO only: behaviour-clone the goal-seeking controller first (:mod:`marstta.rl.imitation`)
-    #: on this many env steps (all envs together; 0: start from random weights), for epochs
+    #: on this many env steps (all envs together; 0: start from random weights), for epochs,
+    #: with this Gaussian noise on the teacher's executed actions
     warm_start_steps: int = 10_000
     warm_start_epochs: int = 10
+    warm_start_noise: float = 0.3
     #: optimiser (PPO uses n_steps, n_epochs, gae_lambda, clip_range; SAC buffer_size,
     #: learning_starts)
     learning_rate: float = 1e-4
@@ -121,6 +124,7 @@ class TrainConfig:
         for name in ("terrain_size_m", "checkpoint_every_s", "learning_rate", "gamma",
                      "clip_range"):
             positive(name, getattr(self, name))
+        non_negative("warm_start_noise", self.warm_start_noise)
         if not 0.0 <= self.gae_lambda <= 1.0 or not 0.0 < self.gamma <= 1.0:
             raise ValueError("gamma must be in (0, 1] and gae_lambda in [0, 1]")
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -316,7 +320,7 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
             model = _new_model(config, venv)
             if config.warm_start_steps:
                 mse = warm_start(model, -(-config.warm_start_steps // config.n_envs),
-                                 config.warm_start_epochs)
+                                 config.warm_start_epochs, config.warm_start_noise)
                 print(f"warm start: mean action fit to the goal-seeking controller, mse {mse:.4f}")
         model.set_logger(configure(str(out / "logs" / f"run_{model.num_timesteps}"),
                                    _logger_formats()))

@@ -22,6 +22,7 @@ from marstta.rl.imitation import (
     warm_start,
 )
 from marstta.rl.policy import MarsTTAExtractor
+from marstta.rl.train import NORM_OBS_KEYS
 
 
 def test_teacher_steers_toward_the_bearing_at_full_speed():
@@ -54,7 +55,7 @@ def test_teacher_is_the_straight_agent(small_env):
 def test_warm_start_fits_the_mean_action_and_keeps_the_exploration():
     venv = VecNormalize(DummyVecEnv([lambda: gym.make("MarsTTA-v0", max_episode_steps=40,
                                                       **SMALL_ENV)]),
-                        norm_obs_keys=["state", "goal"])
+                        norm_obs_keys=list(NORM_OBS_KEYS))
     model = PPO("MultiInputPolicy", venv, n_steps=64, batch_size=32, seed=1, device="cpu",
                 policy_kwargs={"features_extractor_class": MarsTTAExtractor,
                                "log_std_init": -0.5})
@@ -67,19 +68,22 @@ def test_warm_start_fits_the_mean_action_and_keeps_the_exploration():
     assert mse < 0.05
     np.testing.assert_allclose(mean, teacher, atol=0.35)
     assert torch.equal(model.policy.log_std.detach(), log_std)
-    assert venv.obs_rms["goal"].count > 100  # the teacher's steps fed the statistics
+    assert venv.obs_rms["state"].count > 100  # the teacher's steps fed the statistics
 
 
 def test_clone_fits_the_value_to_the_teacher_returns():
     venv = VecNormalize(DummyVecEnv([lambda: gym.make("MarsTTA-v0", max_episode_steps=40,
                                                       **SMALL_ENV)]),
-                        norm_obs_keys=["state", "goal"])
+                        norm_obs_keys=list(NORM_OBS_KEYS))
     model = PPO("MultiInputPolicy", venv, n_steps=64, seed=2, device="cpu",
                 policy_kwargs={"features_extractor_class": MarsTTAExtractor})
-    raw, actions, returns = teacher_rollouts(venv, 100, gamma=0.9)
+    raw, actions, returns = teacher_rollouts(venv, 100, gamma=0.9, noise_std=0.3,
+                                             rng=np.random.default_rng(0))
     venv.close()
     obs = venv.normalize_obs(raw)
     assert len(actions) == len(returns) == 100 and raw["local_map"].shape == (100, 2, 32, 32)
+    # the labels are the teacher's noise-free actions, whatever noise was executed
+    np.testing.assert_array_equal(actions, goal_seeking_action(raw["goal"]))
 
     def value_error() -> float:
         with torch.no_grad():

@@ -9,7 +9,7 @@ from gymnasium import spaces
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from marstta.rl.policy import STATE_FEATURES, MarsTTAExtractor
+from marstta.rl.policy import STATE_FEATURES, MarsTTAExtractor, goal_features
 from marstta.rl.policy_io import observation_space
 
 
@@ -45,6 +45,20 @@ def test_absolute_position_and_heading_are_ignored(seed):
     assert not torch.equal(ext(obs), ext(moved))
 
 
+def test_goal_is_read_as_bearing_and_distance():
+    goal = torch.tensor([[3.0, 4.0, 5.0], [0.0, -2.0, 2.0], [0.0, 0.0, 0.0]])
+    np.testing.assert_allclose(goal_features(goal, 10.0).numpy(),
+                               [[0.6, 0.8, 0.5], [0.0, -1.0, 0.2], [0.0, 0.0, 0.0]], atol=1e-6)
+    torch.manual_seed(0)
+    ext = MarsTTAExtractor(observation_space(16), distance_scale_m=10.0)
+    obs = _batch(np.random.default_rng(2), 16)
+    far = {k: v.clone() for k, v in obs.items()}
+    far["goal"][:, 2] += 100.0  # the redundant distance entry is not read
+    assert torch.equal(ext(obs), ext(far))
+    far["goal"][:, :2] *= 2.0  # same bearing, twice as far
+    assert not torch.equal(ext(obs), ext(far))
+
+
 def test_elevation_is_clipped_and_cost_is_not():
     torch.manual_seed(0)
     ext = MarsTTAExtractor(observation_space(16), elevation_clip_m=0.5)
@@ -72,3 +86,5 @@ def test_bad_observation_spaces_are_named():
         MarsTTAExtractor(observation_space(32), map_features=0)
     with pytest.raises(ValueError, match="elevation_clip_m"):
         MarsTTAExtractor(observation_space(32), elevation_clip_m=float("nan"))
+    with pytest.raises(ValueError, match="distance_scale_m"):
+        MarsTTAExtractor(observation_space(32), distance_scale_m=0.0)

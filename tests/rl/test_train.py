@@ -107,8 +107,8 @@ def test_resume_continues_the_count(run, tmp_path):
     assert state["wall_time_s"] > first["wall_time_s"]
     assert state["curriculum_stage"] == 1 and state["command"] == "test"
     # the normalisation statistics carried over and kept updating
-    assert more.get_vec_normalize_env().obs_rms["goal"].count > \
-        model.get_vec_normalize_env().obs_rms["goal"].count
+    assert more.get_vec_normalize_env().obs_rms["state"].count > \
+        model.get_vec_normalize_env().obs_rms["state"].count
 
 
 def test_bad_training_settings_are_named():
