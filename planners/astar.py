@@ -2,7 +2,8 @@
 
 A move of length ``d`` between neighbouring cells a and b costs
 ``d * (1 + cost_weight * (c_a + c_b) / 2)``, the same per-metre terrain cost as the
-hybrid search; the heuristic is the octile distance of equation 14. There are no
+hybrid search; the heuristic is the octile distance of equation 14 (times the cheapest
+per-metre cost on the map, 1 on a map with a cost-0 cell). There are no
 kinematic constraints and the rover is a point: this is the baseline, not a safe plan.
 Ties in f are broken towards larger g, which keeps the search narrow on open ground.
 """
@@ -31,24 +32,28 @@ _TIE_BREAK = 1e-4  # float32 keys: large enough to order ties by g
 
 @njit(cache=True)
 def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: int, res: float,
-           cost_weight: float, max_expansions: int,
+           cost_weight: float, min_per_m: float, max_expansions: int,
            max_time_s: float) -> tuple[int, np.ndarray, int]:
     """Returns ``(status, cells, expansions)``; ``cells`` (N, 2) int64 (row, col) from start
-    to goal, or to the expanded cell nearest the goal (octile) on timeout. ``max_time_s``
+    to goal, or to the expanded cell nearest the goal (octile) on timeout. The heuristic
+    is the octile distance times ``min_per_m``, the cheapest per-metre cost of a move
+    (``1 + cost_weight * min passable cost``), which keeps it consistent. ``max_time_s``
     counts from the start of the search (not the JIT compilation)."""
     with numba.objmode(t_start="float64"):
         t_start = time.perf_counter()
     rows, cols = cost.shape
     n = rows * cols
     # g is -inf once a cell is closed: one array instead of g and a closed flag
+    # and a cell remembers the move that reached it (an index into dr, dc; 8: none)
     g = np.full(n, np.inf, dtype=np.float32)
-    parent = np.full(n, -1, dtype=np.int32)
+    move = np.full(n, 8, dtype=np.uint8)
     keys = np.empty(1 << 16, dtype=np.float32)
     items = np.empty(1 << 16, dtype=np.int32)
     size = 0
     s, t = start_r * cols + start_c, goal_r * cols + goal_c
     g[s] = 0.0
-    size = heap_push(keys, items, size, res * octile(goal_r - start_r, goal_c - start_c), s)
+    unit = res * min_per_m  # heuristic per cell of octile distance
+    size = heap_push(keys, items, size, unit * octile(goal_r - start_r, goal_c - start_c), s)
     dr = (-1, -1, -1, 0, 0, 1, 1, 1)
     dc = (-1, 0, 1, -1, 1, -1, 0, 1)
     sq2 = math.sqrt(2.0)
@@ -91,19 +96,20 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
             ng = gi + d * (1.0 + cost_weight * 0.5 * (ci + cn))
             if ng < g[j]:
                 g[j] = ng
-                parent[j] = item
-                hn = res * octile(goal_r - nr, goal_c - nc)
+                move[j] = k
+                hn = unit * octile(goal_r - nr, goal_c - nc)
                 size = heap_push(keys, items, size, ng + hn - _TIE_BREAK * ng, j)
     length = 1
     k = best
-    while parent[k] >= 0:
-        k = parent[k]
+    while move[k] < 8:
+        k -= dr[move[k]] * cols + dc[move[k]]
         length += 1
     cells = np.empty((length, 2), dtype=np.int64)
     k = best
     for i in range(length - 1, -1, -1):
         cells[i, 0], cells[i, 1] = k // cols, k % cols
-        k = parent[k]
+        if i > 0:
+            k -= dr[move[k]] * cols + dc[move[k]]
     return status, cells, expansions
 
 
@@ -116,8 +122,9 @@ def plan_astar(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: b
     res, (ox, oy) = cm.resolution, cm.origin
     sc, sr = int((start[0] - ox) / res), int((start[1] - oy) / res)
     gc, gr = int((goal[0] - ox) / res), int((goal[1] - oy) / res)
+    min_per_m = 1.0 + params.cost_weight * cm.min_passable_cost
     status, cells, expansions = search(cm.cost, sr, sc, gr, gc, res, params.cost_weight,
-                                       params.max_expansions, params.max_time_s)
+                                       min_per_m, params.max_expansions, params.max_time_s)
     info = {"search_s": time.perf_counter() - t0}
     if status == NO_PATH:
         return PlanResult("no_path", np.zeros((0, 3)), 0.0, 0.0, expansions,

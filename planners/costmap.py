@@ -54,6 +54,16 @@ def _scan(bits: np.ndarray) -> tuple[int, int, int]:
     return int(bad.sum()), int(neg.sum()), int(h & np.uint64(0x7FFFFFFFFFFFFFFF))
 
 
+@njit(cache=True)
+def _min_below_one(cost: np.ndarray) -> float:
+    """Smallest value below 1 of ``cost`` (flat), 0 when there is none."""
+    low = 1.0
+    for v in cost:
+        if v < low:
+            low = v
+    return low if low < 1.0 else 0.0
+
+
 class CostMap:
     """A TTA-GEP cost array (rows, cols) in [0, 1] (>= 1 impassable) on a grid.
 
@@ -80,6 +90,7 @@ class CostMap:
         self.origin = (finite("origin x", origin[0]), finite("origin y", origin[1]))
         self.key = (fingerprint, self.cost.shape, self.resolution, self.origin)
         self._obstacles: dict[float, ObstacleIndex] = {}
+        self._min_passable: float | None = None
         self._heuristics: OrderedDict[tuple[Any, ...], CostToGo] = OrderedDict()
 
     @property
@@ -98,6 +109,13 @@ class CostMap:
         c = int((x - self.origin[0]) / self.resolution)
         r = int((y - self.origin[1]) / self.resolution)
         return float(self.cost[r, c])
+
+    @property
+    def min_passable_cost(self) -> float:
+        """Smallest cost below 1 on the map (0 when none), cached."""
+        if self._min_passable is None:
+            self._min_passable = _min_below_one(self.cost.reshape(-1))
+        return self._min_passable
 
     def obstacles(self, cell_m: float) -> ObstacleIndex:
         """Obstacle index with a clearance grid of ``cell_m`` metres (cached)."""
