@@ -68,6 +68,25 @@ def test_astar_is_optimal_against_brute_force(seed):
     assert (cost[cells[:, 0], cells[:, 1]] < 1).all()
 
 
+def test_scaled_heuristic_stays_optimal_and_follows_in_place_edits():
+    # a costly floor makes the heuristic's cheapest per-metre cost large; a cheap road
+    # written into the same array afterwards must lower it again (else A* would
+    # overestimate and miss the road)
+    rng = np.random.default_rng(3)
+    cost = (0.6 + 0.4 * rng.random((40, 60))).astype(np.float32) * np.float32(0.999)
+    start, goal = (0.55, 0.55, 0.0), (5.85, 3.95)
+    s, g = (5, 5), (39, 58)
+    r = plan(cost, start, goal, resolution=RES, planner="astar")
+    before = brute_force_cost(cost, s, g, RES, W)
+    assert astar_g(r.poses, cost, RES, W) == pytest.approx(before, rel=1e-4)
+    cost[5, 5:] = 0.0  # a free road east along row 5
+    cost[5:, 58] = 0.0  # and north along column 58
+    r = plan(cost, start, goal, resolution=RES, planner="astar")
+    ref = brute_force_cost(cost, s, g, RES, W)
+    assert astar_g(r.poses, cost, RES, W) == pytest.approx(ref, rel=1e-4)
+    assert ref < 0.9 * before  # the road pays: a stale heuristic would miss it
+
+
 def test_straight_line_on_free_ground():
     cost = np.zeros((50, 200), dtype=np.float32)
     r = plan(cost, (0.55, 2.55, 0.3), (18.55, 2.55), resolution=RES, planner="astar")

@@ -150,6 +150,38 @@ def test_replan_reuses_the_heuristic_for_the_same_goal():
     assert a.ok and b.ok and c.ok
 
 
+def test_a_map_edited_in_place_is_planned_afresh():
+    # the cache keys on the bytes, not on the array object: blocking the way of the
+    # first path in the same array must give a new heuristic, obstacle index and path
+    cost, res = maze(), 0.1
+    start, goal = (4.0, 5.0, 0.0), (30.0, 34.0)
+    a = plan(cost, start, goal, resolution=res)
+    assert a.ok
+    cost[130:140, 270:] = 1.0  # close the east gap of the first wall
+    cost[130:140, :60] = 0.1  # and open one at the west end
+    b = plan(cost, start, goal, resolution=res)
+    assert b.info["heuristic_cached"] == 0.0
+    assert b.ok, b.message
+    check_hybrid_path(b.poses, start, goal, cost, res, P)
+    # the first path crossed the first wall through the east gap, the new one the west
+    crossing = b.poses[np.abs(b.poses[:, 1] - 13.5) < 0.5, 0]
+    assert crossing.max() < 6.0
+    assert a.poses[np.abs(a.poses[:, 1] - 13.5) < 0.5, 0].min() > 27.0
+
+
+def test_closed_set_pages_grow_over_a_wide_search():
+    # a wide open map explored far and wide: the paged closed set must allocate many
+    # pages (more than its first 16) and keep every bin distinct
+    cost = open_map(30.0)
+    cost[:, 300:304] = 1.0  # a wall with one gap at the far north end
+    cost[560:, 300:304] = 0.0
+    start, goal = (5.0, 5.0, 0.0), (25.0, 5.0)
+    r = plan(cost, start, goal, resolution=RES)
+    assert r.ok, r.message
+    check_hybrid_path(r.poses, start, goal, cost, RES, P)
+    assert r.expansions > 5000
+
+
 def test_analytic_shot_respects_costs():
     # a costly (but passable) stripe across the direct line: the search goes around it
     cost = open_map(30.0)
