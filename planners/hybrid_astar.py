@@ -393,7 +393,7 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
     h, cached = cm.cost_to_go((goal[0], goal[1]), cell_m=params.heuristic_cell_m,
                               cost_weight=params.cost_weight,
                               inscribed_radius_m=params.inscribed_radius_m)
-    t2 = time.perf_counter()
+    t2, cpu2 = time.perf_counter(), time.thread_time()
     info.update(heuristic_s=t2 - t1, heuristic_cached=float(cached))
     prims = _primitives(params)
     check_every = max(1, int(params.collision_step_m / prims.sample_ds + 1e-9))
@@ -409,6 +409,7 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
         params.analytic_max_dist_m, params.max_expansions, max(params.max_time_s - (t2 - t0), 0.0))
     status, end, word, l0, l1, l2, expansions = out[:7]
     info["search_s"] = time.perf_counter() - t2
+    info["search_cpu_s"] = time.thread_time() - cpu2
     if status == NO_PATH:
         r = _fail("the search exhausted every reachable state" if expansions else
                   "the goal is not connected to the start (grid heuristic)")

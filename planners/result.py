@@ -21,7 +21,8 @@ class PlanResult:
     ``sum c ds`` along the poses (metres of cost-1 ground). ``expansions``: nodes
     expanded. ``time_s``: wall time of the whole query (input checks, map preparation,
     heuristic, search). ``info``: timing breakdown (``validate_s``, ``prepare_s``,
-    ``heuristic_s``, ``search_s``) and flags. ``message``:
+    ``heuristic_s``, ``search_s``; hybrid A* also ``search_cpu_s``, the thread's CPU
+    time in the search) and flags. ``message``:
     why, when not "ok".
     """
 

@@ -14,6 +14,10 @@ a random start heading, until ``--queries`` of them are solvable by hybrid A* (o
 * peak extra memory of one cold hybrid query (in a subprocess);
 * the JIT compile time, apart, in subprocesses with an empty and a warm numba cache.
 
+Times are wall clock (the issue's targets) and, beside them, this thread's CPU time,
+which other jobs on a shared machine inflate far less; the load average is printed
+with each map.
+
 Writes the "planners" section of docs/benchmarks.md, the Table 4 analog into
 docs/planning.md and the picture docs/img/planners_fig7.png.
 
@@ -94,11 +98,14 @@ def draw_queries(cost: np.ndarray, seed: int, wanted: int, tries: int):
 
 
 def median_of(fn, runs: int):
-    times, last = [], None
+    """(median wall time, median CPU time of this thread, last result) of ``runs`` calls."""
+    times, cpus, last = [], [], None
     for _ in range(runs):
+        c0 = time.thread_time()
         last = fn()
+        cpus.append(time.thread_time() - c0)
         times.append(last.time_s)
-    return float(np.median(times)), last
+    return float(np.median(times)), float(np.median(cpus)), last
 
 
 def pose_along(poses: np.ndarray, s_m: float) -> np.ndarray:
@@ -198,7 +205,7 @@ def main() -> None:
         f"Command: `python scripts/bench_planners.py --difficulty {' '.join(args.difficulty)} "
         f"--seed {args.seed} --query-seed {args.query_seed} --runs {args.runs}`. "
         f"Machine: {machine}. One core (`NUMBA_NUM_THREADS=1`); medians of "
-        f"{args.runs} runs.",
+        f"{args.runs} runs; wall clock, and in brackets the thread's CPU time.",
         "",
         f"JIT compile (first plan with each planner, empty numba cache): {jit_cold:.1f} s; "
         f"with the warm on-disk cache: {jit_warm:.2f} s (both include importing). Not "
@@ -224,8 +231,9 @@ def main() -> None:
         "fingerprint, obstacle index, grid Dijkstra heuristic, search. Replan = the same "
         "goal from the pose 1 m along the first path, the map and heuristic cached (passing "
         "a `CostMap` instead of the array also skips the per-call input scan). Expansions/s "
-        "= expansions / search time of the cold run. Memory: growth of the peak RSS of a "
-        "fresh process during one cold query (cost copy, obstacle index, heuristic, search).",
+        "= expansions / search time of the cold run (wall; CPU). Memory: growth of the peak "
+        "RSS of a fresh process during one cold query (cost copy, obstacle index, heuristic, "
+        "search).",
     ]
     write_section("planners", "\n".join(lines))
     print("\n".join(lines))
@@ -254,18 +262,20 @@ def bench_map(difficulty: str, args):
         "",
     ]
     rows, table4, fig = [], [], None
+    load_start = os.getloadavg()[0]
     for start, goal in queries:
         def cold(start=start, goal=goal):
             clear_cache()
             return plan(cost, start, goal, resolution=RES)
 
-        cold_s, hyb = median_of(cold, args.runs)
+        cold_s, cold_cpu, hyb = median_of(cold, args.runs)
         rate = hyb.expansions / hyb.info["search_s"]
+        rate_cpu = hyb.expansions / hyb.info["search_cpu_s"]
         pose = pose_along(hyb.poses, 1.0)
         plan(cost, start, goal, resolution=RES)  # map and heuristic cached
-        replan_s, _ = median_of(lambda pose=pose, goal=goal: plan(cost, pose, goal,
-                                                                  resolution=RES), args.runs)
-        astar_s, ast = median_of(lambda start=start, goal=goal: plan(
+        replan_s, replan_cpu, rep = median_of(
+            lambda pose=pose, goal=goal: plan(cost, pose, goal, resolution=RES), args.runs)
+        astar_s, astar_cpu, ast = median_of(lambda start=start, goal=goal: plan(
             cost, start, goal, resolution=RES, planner="astar"), args.runs)
         with tempfile.TemporaryDirectory() as tmp:
             npy = os.path.join(tmp, "cost.npy")
@@ -274,14 +284,18 @@ def bench_map(difficulty: str, args):
                 [sys.executable, __file__, "--memory-probe", npy, json.dumps(start.tolist()),
                  json.dumps(goal.tolist())], check=True, capture_output=True, text=True)
             mem_mb = json.loads(out.stdout.strip().splitlines()[-1])["extra_mb"]
-        rows.append(dict(start=start, goal=goal, cold=cold_s, hyb=hyb, rate=rate,
-                         replan=replan_s, astar=astar_s, ast=ast, mem=mem_mb))
+        rows.append(dict(start=start, goal=goal, cold=cold_s, cold_cpu=cold_cpu, hyb=hyb,
+                         rate=rate, rate_cpu=rate_cpu, replan=replan_s, replan_cpu=replan_cpu,
+                         replan_exp=rep.expansions, astar=astar_s, astar_cpu=astar_cpu,
+                         ast=ast, mem=mem_mb))
         table4.append((ast, hyb, traverse_time(ast.poses, cost, RES),
                        traverse_time(hyb.poses, cost, RES)))
         fig = (cost, (fig[1] if fig else []) + [(hyb, ast)])
-        print(f"query {len(rows)}: cold {cold_s * 1e3:.0f} ms ({hyb.expansions} exp, "
-              f"{rate / 1e6:.2f} M/s), replan {replan_s * 1e3:.1f} ms, A* "
-              f"{astar_s * 1e3:.0f} ms, memory +{mem_mb:.0f} MB")
+        print(f"query {len(rows)}: cold {cold_s * 1e3:.0f} ({cold_cpu * 1e3:.0f}) ms "
+              f"({hyb.expansions} exp, {rate / 1e6:.2f} ({rate_cpu / 1e6:.2f}) M/s), replan "
+              f"{replan_s * 1e3:.1f} ({replan_cpu * 1e3:.1f}) ms, A* {astar_s * 1e3:.0f} "
+              f"({astar_cpu * 1e3:.0f}) ms, memory +{mem_mb:.0f} MB, load "
+              f"{os.getloadavg()[0]:.2f}")
     if not rows:
         # still time classical A* (a point robot) on the first drawn queries
         rng = np.random.default_rng(args.query_seed)
@@ -298,38 +312,51 @@ def bench_map(difficulty: str, args):
                 continue
             g = xy[ring[rng.integers(ring.size)]]
             start = np.array([s[0], s[1], rng.uniform(-np.pi, np.pi)])
-            astar_s, ast = median_of(lambda start=start, g=g: plan(
+            astar_s, astar_cpu, ast = median_of(lambda start=start, g=g: plan(
                 cost, start, g, resolution=RES, planner="astar"), args.runs)
             lines.append(f"| ({s[0]:.2f}, {s[1]:.2f}) -> ({g[0]:.2f}, {g[1]:.2f}) | "
-                         f"{astar_s * 1e3:.0f} | {ast.expansions} | {ast.status} |")
+                         f"{astar_s * 1e3:.0f} ({astar_cpu * 1e3:.0f}) | {ast.expansions} | "
+                         f"{ast.status} |")
             done += 1
-        return lines + [""], table4, fig
+        return lines + ["", f"Load average {load_start:.2f} when the timings began, "
+                        f"{os.getloadavg()[0]:.2f} at their end.", ""], table4, fig
     lines += [
         "| query (start x, y, yaw -> goal x, y) | cold hybrid A* (ms) | of which heuristic "
-        "(ms) | expansions | expansions/s | replan same goal (ms) | classical A* (ms) | "
-        "A* expansions | extra memory (MB) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "(ms) | expansions | expansions/s | replan same goal (ms) | replan expansions | "
+        "classical A* (ms) | A* expansions | extra memory (MB) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         s, g = r["start"], r["goal"]
         lines.append(
             f"| ({s[0]:.2f}, {s[1]:.2f}, {s[2]:.2f}) -> ({g[0]:.2f}, {g[1]:.2f}) | "
-            f"{r['cold'] * 1e3:.0f} | {r['hyb'].info['heuristic_s'] * 1e3:.0f} | "
-            f"{r['hyb'].expansions} | {r['rate'] / 1e6:.2f} M | {r['replan'] * 1e3:.1f} | "
-            f"{r['astar'] * 1e3:.0f} | {r['ast'].expansions} | {r['mem']:.0f} |")
-    met = {
-        "cold": max(r["cold"] for r in rows) <= TARGETS["cold"],
-        "replan": max(r["replan"] for r in rows) <= TARGETS["replan"],
-        "rate": min(r["rate"] for r in rows) >= TARGETS["rate"],
-        "memory_mb": max(r["mem"] for r in rows) <= TARGETS["memory_mb"],
-        "astar": max(r["astar"] for r in rows) <= TARGETS["astar"],
-    }
+            f"{r['cold'] * 1e3:.0f} ({r['cold_cpu'] * 1e3:.0f}) | "
+            f"{r['hyb'].info['heuristic_s'] * 1e3:.0f} | {r['hyb'].expansions} | "
+            f"{r['rate'] / 1e6:.2f} M ({r['rate_cpu'] / 1e6:.2f} M) | "
+            f"{r['replan'] * 1e3:.1f} ({r['replan_cpu'] * 1e3:.1f}) | {r['replan_exp']} | "
+            f"{r['astar'] * 1e3:.0f} ({r['astar_cpu'] * 1e3:.0f}) | {r['ast'].expansions} | "
+            f"{r['mem']:.0f} |")
     yes = {True: "met", False: "**missed**"}
+
+    def verdict(key: str, cpu: bool) -> str:
+        name = key + ("_cpu" if cpu else "")
+        if key == "rate":
+            return yes[min(r[name] for r in rows) >= TARGETS[key]]
+        return yes[max(r[name] for r in rows) <= TARGETS[key]]
+
+    def targets(cpu: bool) -> str:
+        return (f"cold hybrid <= 0.5 s {verdict('cold', cpu)}; replan <= 50 ms "
+                f"{verdict('replan', cpu)}; >= 1 M expansions/s {verdict('rate', cpu)}; "
+                f"classical A* <= 0.3 s {verdict('astar', cpu)}")
+
+    mem = yes[max(r["mem"] for r in rows) <= TARGETS["memory_mb"]]
     lines += [
         "",
-        f"Targets (worst query): cold hybrid <= 0.5 s {yes[met['cold']]}; replan <= 50 ms "
-        f"{yes[met['replan']]}; >= 1 M expansions/s {yes[met['rate']]}; memory <= 500 MB "
-        f"{yes[met['memory_mb']]}; classical A* <= 0.3 s {yes[met['astar']]}.",
+        f"Load average {load_start:.2f} when the timings began, {os.getloadavg()[0]:.2f} at "
+        "their end.",
+        "",
+        f"Targets (worst query), wall clock: {targets(False)}; memory <= 500 MB {mem}. "
+        f"On CPU time: {targets(True)}.",
         "",
     ]
     return lines, table4, fig
