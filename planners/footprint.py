@@ -26,7 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy import ndimage
+
+from .distance import edt
 
 
 @dataclass(frozen=True)
@@ -101,7 +102,7 @@ def build_obstacle_index(cost: np.ndarray, resolution: float, cell_m: float) -> 
     coarse = any_impassable(cost, block)
     # a ring of blocked cells around the map: the map border is an obstacle
     padded = np.pad(coarse < 1.0, 1, constant_values=False)
-    dist_cells = ndimage.distance_transform_edt(padded)[1:-1, 1:-1]
+    dist_cells = edt(padded)[1:-1, 1:-1]
     free = ((dist_cells - math.sqrt(2.0)) * block * resolution).astype(np.float32)
     return ObstacleIndex(next_col=_next_col(cost), coarse_next=_next_col(coarse),
                          free_radius_m=free, block=block)

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy import ndimage
 
+from .distance import edt
 from .footprint import any_impassable
 from .heap import heap_grow, heap_new, heap_pop, heap_push
 
@@ -116,9 +116,9 @@ def cost_to_go(cost: np.ndarray, resolution: float, origin: tuple[float, float],
     # when every point of it is within r of a fully blocked cell (centre distance
     # side * d < r), or when its centre is within r - side * sqrt(2) of a cell holding
     # any impassable cell (which catches walls thinner than a coarse cell).
-    full_d = ndimage.distance_transform_edt(np.pad(~full, 1, constant_values=False))
+    full_d = edt(np.pad(~full, 1, constant_values=False))
     some = any_impassable(cost, block) < 1.0
-    some_d = ndimage.distance_transform_edt(np.pad(some, 1, constant_values=False))
+    some_d = edt(np.pad(some, 1, constant_values=False))
     blocked = ((side * full_d[1:-1, 1:-1] < inscribed_radius_m - 1e-9)
                | (side * some_d[1:-1, 1:-1] < inscribed_radius_m - side * math.sqrt(2.0)
                   - 1e-9))

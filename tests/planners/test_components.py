@@ -9,8 +9,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from planner_checks import curvature_from_positions, footprint_cells
+from scipy import ndimage
 
 from marstta.planners import SpeedModel, traverse_time
+from marstta.planners.distance import edt
 from marstta.planners.dubins import (
     WORDS,
     _mod2pi,
@@ -142,3 +144,14 @@ def test_traverse_time_model():
                               + turn / m.point_turn_rate_rad_s, rel=1e-6)
     with pytest.raises(ValueError, match="cost_slowdown"):
         SpeedModel(cost_slowdown=1.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_distance_transform_equals_scipy(seed):
+    rng = np.random.default_rng(seed)
+    rows, cols = rng.integers(1, 60, 2)
+    mask = rng.random((rows, cols)) < rng.uniform(0.2, 1.0)
+    mask[rng.integers(rows), rng.integers(cols)] = False  # at least one feature
+    np.testing.assert_array_equal(edt(mask), ndimage.distance_transform_edt(mask))
+    assert np.isinf(edt(np.ones((3, 4), dtype=bool))).all()
