@@ -72,12 +72,19 @@ def cost_map(seed: int, difficulty: str) -> np.ndarray:
     return gep_cost(terrain_features(terrain.height, terrain.resolution), terrain.labels)
 
 
+def clear_cells(cost: np.ndarray) -> np.ndarray:
+    """World centres (N, 2) of the cells more than CLEARANCE_M from an impassable cell
+    and from the map edge (the planners treat the edge as an obstacle)."""
+    free = np.pad(cost < 1.0, 1, constant_values=False)
+    clearance = ndimage.distance_transform_edt(free)[1:-1, 1:-1] * RES
+    rows, cols = np.nonzero(clearance > CLEARANCE_M)
+    return np.column_stack([(cols + 0.5) * RES, (rows + 0.5) * RES])
+
+
 def draw_queries(cost: np.ndarray, seed: int, wanted: int, tries: int):
     """Seeded start-goal pairs DIST_M apart; returns (solvable queries, tries, no_path
     times). A query is (start (3,), goal (2,))."""
-    clearance = ndimage.distance_transform_edt(cost < 1.0) * RES
-    rows, cols = np.nonzero(clearance > CLEARANCE_M)
-    xy = np.column_stack([(cols + 0.5) * RES, (rows + 0.5) * RES])
+    xy = clear_cells(cost)
     rng = np.random.default_rng(seed)
     found, failed_times, n = [], [], 0
     while len(found) < wanted and n < tries:
@@ -214,7 +221,8 @@ def main() -> None:
         f"Maps: `generate_terrain({args.seed}, size_m={SIZE_M}, resolution={RES}, "
         "difficulty=...)` -> `terrain_features` -> `gep_cost` with its labels: 2000 x 2000 "
         f"cells. Queries: start and goal {DIST_M:.0f} +- 0.5 m apart on cells with > "
-        f"{CLEARANCE_M:.0f} m clearance, random start heading, drawn with seed "
+        f"{CLEARANCE_M:.0f} m clearance from impassable cells and the map edge, random start "
+        "heading, drawn with seed "
         f"{args.query_seed}, for the forward-only {p.rover_length_m} x {p.rover_width_m} m "
         f"rover with R_mr = {p.min_turn_radius_m} m (PlannerParams defaults).",
         "",
@@ -299,9 +307,7 @@ def bench_map(difficulty: str, args):
     if not rows:
         # still time classical A* (a point robot) on the first drawn queries
         rng = np.random.default_rng(args.query_seed)
-        clearance = ndimage.distance_transform_edt(cost < 1.0) * RES
-        r_, c_ = np.nonzero(clearance > CLEARANCE_M)
-        xy = np.column_stack([(c_ + 0.5) * RES, (r_ + 0.5) * RES])
+        xy = clear_cells(cost)
         lines += ["| query (start -> goal) | classical A* (ms) | A* expansions | A* status |",
                   "|---|---|---|---|"]
         done = 0
