@@ -18,8 +18,9 @@ Times are wall clock (the issue's targets) and, beside them, this thread's CPU t
 which other jobs on a shared machine inflate far less; the load average is printed
 with each map.
 
-Writes the "planners" section of docs/benchmarks.md, the Table 4 analog into
-docs/planning.md and the picture docs/img/planners_fig7.png.
+Writes the "planners" section of docs/benchmarks.md, and for the map with the most
+solvable queries the Table 4 analog into docs/planning.md and the picture
+docs/img/planners_fig7.png.
 
     python scripts/bench_planners.py [--difficulty medium easy] [--seed 0] [--runs 5]
 """
@@ -231,8 +232,8 @@ def main() -> None:
     for difficulty in args.difficulty:
         section, table4, figure_paths = bench_map(difficulty, args)
         lines += section
-        if best is None and table4:
-            best = (difficulty, table4, figure_paths)
+        if table4 and (best is None or len(table4) > len(best[1])):
+            best = (difficulty, table4, figure_paths)  # the map with most solvable queries
     lines += [
         "",
         "Cold = `clear_cache()` then `plan(cost_array, ...)`: input checks and map "
