@@ -74,6 +74,18 @@ def dubins_word(word: int, alpha: float, beta: float, d: float) -> tuple[bool, f
     return True, t, p, _mod2pi(beta - alpha - t + p)
 
 
+@njit(cache=True, inline="always")
+def _advance(x: float, y: float, yaw: float, sin_yaw: float, cos_yaw: float, kind: int,
+             seg: float, rho: float) -> tuple[float, float, float]:
+    """Pose after ``seg`` metres of one segment (``kind`` +1 left, -1 right, 0 straight)
+    from (x, y, yaw), given ``sin_yaw`` and ``cos_yaw``."""
+    if kind == 0:
+        return x + seg * cos_yaw, y + seg * sin_yaw, yaw
+    kappa = kind / rho
+    ny = yaw + kappa * seg
+    return (x + (math.sin(ny) - sin_yaw) / kappa, y + (cos_yaw - math.cos(ny)) / kappa, ny)
+
+
 @njit(cache=True)
 def dubins_pose(x: float, y: float, yaw: float, word: int, l0: float, l1: float, l2: float,
                 rho: float, s: float) -> tuple[float, float, float]:
@@ -81,20 +93,41 @@ def dubins_pose(x: float, y: float, yaw: float, word: int, l0: float, l1: float,
     lengths = (l0, l1, l2)
     for k in range(3):
         seg = min(s, lengths[k])
-        kind = WORDS[word, k]
-        if kind == 0:
-            x += seg * math.cos(yaw)
-            y += seg * math.sin(yaw)
-        else:
-            kappa = kind / rho
-            ny = yaw + kappa * seg
-            x += (math.sin(ny) - math.sin(yaw)) / kappa
-            y += (math.cos(yaw) - math.cos(ny)) / kappa
-            yaw = ny
+        x, y, yaw = _advance(x, y, yaw, math.sin(yaw), math.cos(yaw), WORDS[word, k], seg,
+                             rho)
         s -= seg
         if s <= 0.0:
             break
     return x, y, yaw
+
+
+@njit(cache=True)
+def dubins_walker(x: float, y: float, yaw: float, word: int, l0: float, l1: float,
+                  l2: float, rho: float) -> np.ndarray:
+    """The start pose of each segment with the sine and cosine of its yaw, (3, 5) rows
+    (x, y, yaw, sin yaw, cos yaw), for :func:`walk_pose`."""
+    out = np.empty((3, 5))
+    lengths = (l0, l1, l2)
+    for k in range(3):
+        sy, cy = math.sin(yaw), math.cos(yaw)
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3], out[k, 4] = x, y, yaw, sy, cy
+        x, y, yaw = _advance(x, y, yaw, sy, cy, WORDS[word, k], lengths[k], rho)
+    return out
+
+
+@njit(cache=True, inline="always")
+def walk_pose(walker: np.ndarray, word: int, l0: float, l1: float, l2: float, rho: float,
+              s: float) -> tuple[float, float, float]:
+    """:func:`dubins_pose` (bit for bit) from the segment starts of :func:`dubins_walker`:
+    one segment's arithmetic per pose instead of all the segments before it."""
+    k, seg = 0, s
+    if s > l0:
+        s -= l0
+        k, seg = 1, s
+        if s > l1:
+            k, seg = 2, min(s - l1, l2)
+    w = walker[k]
+    return _advance(w[0], w[1], w[2], w[3], w[4], WORDS[word, k], seg, rho)
 
 
 @njit(cache=True)
@@ -120,10 +153,11 @@ def dubins_samples(x: float, y: float, yaw: float, word: int, l0: float, l1: flo
                    rho: float, n: int) -> np.ndarray:
     """Poses (n + 1, 3) at n + 1 evenly spaced arc lengths along a Dubins path, ends included."""
     total = l0 + l1 + l2
+    walker = dubins_walker(x, y, yaw, word, l0, l1, l2, rho)
     out = np.empty((n + 1, 3))
     for i in range(n + 1):
-        out[i, 0], out[i, 1], out[i, 2] = dubins_pose(x, y, yaw, word, l0, l1, l2, rho,
-                                                      total * i / n)
+        out[i, 0], out[i, 1], out[i, 2] = walk_pose(walker, word, l0, l1, l2, rho,
+                                                    total * i / n)
     return out
 
 

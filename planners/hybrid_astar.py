@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from .costmap import CostMap
-from .dubins import WORDS, dubins_pose, dubins_samples, dubins_shortest
+from .dubins import WORDS, dubins_samples, dubins_shortest, dubins_walker, walk_pose
 from .footprint import SpanTable, footprint_collides, span_table
 from .heap import heap_grow, heap_new, heap_pop, heap_push
 from .heuristics import octile
@@ -131,8 +131,9 @@ def score_shot(x: float, y: float, yaw: float, steer_parent: float, gx: float, g
         return False, 0.0, -1, 0.0, 0.0, 0.0
     n = max(1, int(math.ceil(total / sample_ds)))
     ds = total / n
+    walker = dubins_walker(x, y, yaw, w, l0, l1, l2, rho)
     for i in range(1, n + 1):
-        px, py, pyaw = dubins_pose(x, y, yaw, w, l0, l1, l2, rho, total * i / n)
+        px, py, pyaw = walk_pose(walker, w, l0, l1, l2, rho, total * i / n)
         c = _cell_cost(px, py, cost, res, ox, oy)
         if c >= 1.0:
             return False, 0.0, -1, 0.0, 0.0, 0.0
