@@ -22,12 +22,14 @@ from pathlib import Path
 import numpy as np
 from benchmd import machine_line
 
-from marstta.assets import terrain_preset
+from marstta.assets import asset_path, terrain_preset
 from marstta.bench.report import markdown_table
 from marstta.bench.runner import load_results
 from marstta.bench.stats import aggregate
 from marstta.envs import Terrain
 from marstta.envs.perception import analysis_params
+from marstta.rl.agent import SHIPPED_POLICY
+from marstta.rl.policy_io import load_policy
 from marstta.tta import TerrainClass, gep_cost, terrain_features
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -100,6 +102,15 @@ def ablation() -> str:
             + "\n".join(rows) + "\n")
 
 
+def rl_intro() -> str:
+    """The RL section's first sentence, the training read from the shipped policy's metadata."""
+    _, _, meta = load_policy(asset_path(SHIPPED_POLICY))
+    return (f"The shipped PPO policy (`assets/ppo_marstta.pt`, `docs/rl.md`: a behaviour clone "
+            f"of the straight controller, then {meta['timesteps'] / 1000:.0f} k PPO steps, "
+            f"{meta['wall_time_s'] / 60:.0f} minutes of training in all on the shared 2-core "
+            "machine) beside the straight-to-goal baseline on the same episodes.")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sand", type=Path, default=ROOT / "results" / "sand_field")
@@ -143,8 +154,7 @@ def main() -> None:
         "",
         "## The RL baseline (`easy`, seeds 900-909)",
         "",
-        "The shipped PPO policy (`assets/ppo_marstta.pt`, `docs/rl.md`: 250 k steps, 42 "
-        "minutes of training) beside the straight-to-goal baseline on the same episodes.",
+        rl_intro(),
         "",
         markdown_table(aggregate(rl)) if rl else "(not run)",
         "",
