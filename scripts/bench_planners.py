@@ -295,8 +295,8 @@ def bench_map(difficulty: str, args):
             mem_mb = json.loads(out.stdout.strip().splitlines()[-1])["extra_mb"]
         rows.append(dict(start=start, goal=goal, cold=cold_s, cold_cpu=cold_cpu, hyb=hyb,
                          rate=rate, rate_cpu=rate_cpu, replan=replan_s, replan_cpu=replan_cpu,
-                         replan_exp=rep.expansions, astar=astar_s, astar_cpu=astar_cpu,
-                         ast=ast, mem=mem_mb))
+                         replan_exp=rep.expansions, replan_status=rep.status, astar=astar_s,
+                         astar_cpu=astar_cpu, ast=ast, mem=mem_mb))
         table4.append((ast, hyb, traverse_time(ast.poses, cost, RES),
                        traverse_time(hyb.poses, cost, RES)))
         fig = (cost, (fig[1] if fig else []) + [(hyb, ast)])
@@ -329,7 +329,7 @@ def bench_map(difficulty: str, args):
                         f"{os.getloadavg()[0]:.2f} at their end.", ""], table4, fig
     lines += [
         "| query (start x, y, yaw -> goal x, y) | cold hybrid A* (ms) | of which heuristic "
-        "(ms) | expansions | expansions/s | replan same goal (ms) | replan expansions | "
+        "(ms) | expansions | expansions/s | replan same goal (ms) | replan expansions (status) | "
         "classical A* (ms) | A* expansions | extra memory (MB) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -340,7 +340,8 @@ def bench_map(difficulty: str, args):
             f"{r['cold'] * 1e3:.0f} ({r['cold_cpu'] * 1e3:.0f}) | "
             f"{r['hyb'].info['heuristic_s'] * 1e3:.0f} | {r['hyb'].expansions} | "
             f"{r['rate'] / 1e6:.2f} M ({r['rate_cpu'] / 1e6:.2f} M) | "
-            f"{r['replan'] * 1e3:.1f} ({r['replan_cpu'] * 1e3:.1f}) | {r['replan_exp']} | "
+            f"{r['replan'] * 1e3:.1f} ({r['replan_cpu'] * 1e3:.1f}) | {r['replan_exp']} "
+            f"({r['replan_status']}) | "
             f"{r['astar'] * 1e3:.0f} ({r['astar_cpu'] * 1e3:.0f}) | {r['ast'].expansions} | "
             f"{r['mem']:.0f} |")
     yes = {True: "met", False: "**missed**"}

@@ -19,7 +19,9 @@ from marstta.planners.dubins import (
     dubins_path,
     dubins_pose,
     dubins_shortest,
+    dubins_walker,
     dubins_word,
+    walk_pose,
 )
 from marstta.planners.footprint import build_obstacle_index, footprint_collides, span_table
 from marstta.planners.heuristics import cost_to_go, octile
@@ -155,3 +157,15 @@ def test_distance_transform_equals_scipy(seed):
     mask[rng.integers(rows), rng.integers(cols)] = False  # at least one feature
     np.testing.assert_array_equal(edt(mask), ndimage.distance_transform_edt(mask))
     assert np.isinf(edt(np.ones((3, 4), dtype=bool))).all()
+
+
+@settings(max_examples=100, deadline=None)
+@given(x0=coords, y0=coords, a0=angles, x1=coords, y1=coords, a1=angles,
+       rho=st.floats(0.5, 5.0))
+def test_walking_a_dubins_path_equals_dubins_pose_bit_for_bit(x0, y0, a0, x1, y1, a1, rho):
+    w, l0, l1, l2 = dubins_shortest(x0, y0, a0, x1, y1, a1, rho)
+    walker = dubins_walker(x0, y0, a0, w, l0, l1, l2, rho)
+    total = l0 + l1 + l2
+    for s in [total * i / 17 for i in range(18)] + [l0, l0 + l1]:
+        assert walk_pose(walker, w, l0, l1, l2, rho, s) == dubins_pose(
+            x0, y0, a0, w, l0, l1, l2, rho, s)
