@@ -350,7 +350,11 @@ def bench_map(difficulty: str, args):
         name = key + ("_cpu" if cpu else "")
         if key == "rate":
             return yes[min(r[name] for r in rows) >= TARGETS[key]]
-        return yes[max(r[name] for r in rows) <= TARGETS[key]]
+        # a replan that found no path proves nothing about replanning speed
+        judged = [r for r in rows if key != "replan" or r["replan_status"] == "ok"]
+        if not judged:
+            return "not measured (no replan found a path)"
+        return yes[max(r[name] for r in judged) <= TARGETS[key]]
 
     def targets(cpu: bool) -> str:
         return (f"cold hybrid <= 0.5 s {verdict('cold', cpu)}; replan <= 50 ms "
