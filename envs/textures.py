@@ -2,7 +2,7 @@
 
 Each class has its own colour and texture statistics (soil yellow-brown and mottled,
 sand lighter and streaked by its ripples, bedrock grey plates with dark cracks, rocks
-dark with strong shading, ridges paler outcrops banded by their layers, wheel traces
+dark with strong shading, ridges redder outcrops banded by their layers, wheel traces
 darker compacted soil printed with grouser marks, holes dark pits), and every class
 shares a low-frequency dust tint, fine grain and relief shading, with soft class
 boundaries, so the colour distributions of neighbouring classes overlap and a
@@ -34,7 +34,7 @@ def _default_palette() -> tuple[tuple[int, int, int], ...]:
         TerrainClass.ROCK: (74, 58, 50),
         TerrainClass.ROVER: (200, 200, 200),
         TerrainClass.SKY: (190, 160, 130),
-        TerrainClass.RIDGE: (178, 136, 116),
+        TerrainClass.RIDGE: (150, 78, 62),
         TerrainClass.TRACE: (112, 72, 50),
         TerrainClass.SAND: (190, 146, 98),
         TerrainClass.HOLE: (58, 40, 30),

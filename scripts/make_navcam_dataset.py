@@ -18,13 +18,16 @@ yaw, pitch, roll; ``haze_m``, ``exposure`` (N,); ``sun`` (3,) azimuth_deg,
 elevation_deg, diffuse). Existing shards are kept, so an interrupted run resumes.
 
     python scripts/make_navcam_dataset.py [data/navcam] [--terrains 80] [--images 25]
+                                          [--workers 2]
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing as mp
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -208,29 +211,46 @@ def render_terrain(index: int, seed: int, p: DatasetParams, n_images: int) -> di
             "seed": np.array(seed), "resolution_m": np.array(terrain.resolution)}
 
 
+def write_shard(job: tuple[int, int, Path, DatasetParams, int]) -> Path:
+    """Render terrain ``index`` (seed ``seed``) and store its shard at ``path``
+    atomically (through a temporary file)."""
+    index, seed, path, p, n_images = job
+    shard = render_terrain(index, seed, p, n_images)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, **shard)
+    tmp.replace(path)
+    return path
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", nargs="?", default="data/navcam", help="output folder")
     ap.add_argument("--terrains", type=int, default=80)
     ap.add_argument("--images", type=int, default=25, help="images per terrain")
     ap.add_argument("--size", type=int, default=256, help="image side (pixels)")
+    ap.add_argument("--terrain-size", type=float, default=DatasetParams.terrain_size_m,
+                    help="terrain side (m)")
     ap.add_argument("--seed", type=int, default=60_000, help="seed of terrain 0")
+    ap.add_argument("--workers", type=int, default=1, help="terrains rendered at once")
     args = ap.parse_args(argv)
-    if args.terrains < 1 or args.images < 1:
-        raise SystemExit("--terrains and --images must be >= 1")
+    if args.terrains < 1 or args.images < 1 or args.workers < 1:
+        raise SystemExit("--terrains, --images and --workers must be >= 1")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    p = DatasetParams(image_px=args.size)
+    p = DatasetParams(image_px=args.size, terrain_size_m=args.terrain_size)
     start = time.perf_counter()
-    for i in tqdm(range(args.terrains), desc="terrains", unit="terrain"):
-        seed = args.seed + i
-        path = out / f"{split_of(i)}_{seed}.npz"
-        if path.exists():
-            continue
-        shard = render_terrain(i, seed, p, args.images)
-        tmp = path.with_suffix(".tmp.npz")
-        np.savez_compressed(tmp, **shard)
-        tmp.replace(path)
+    todo = [(i, args.seed + i, out / f"{split_of(i)}_{args.seed + i}.npz")
+            for i in range(args.terrains)]
+    todo = [(i, seed, path, p, args.images) for i, seed, path in todo if not path.exists()]
+    pool = ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")) \
+        if args.workers > 1 else None
+    try:
+        shards = pool.map(write_shard, todo) if pool else map(write_shard, todo)
+        for _ in tqdm(shards, total=len(todo), desc="terrains", unit="terrain"):
+            pass
+    finally:
+        if pool:
+            pool.shutdown(cancel_futures=True)
     print(f"{args.terrains} terrains x {args.images} images in {out} "
           f"({time.perf_counter() - start:.0f} s)")
 

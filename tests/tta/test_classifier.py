@@ -219,13 +219,36 @@ def test_shipped_network_beats_the_accuracy_threshold_on_held_back_images(shippe
 
 
 # ---- training ---------------------------------------------------------------------------
-def _trainer():
+def _script(name: str):
+    """The module of ``scripts/<name>.py``."""
     sys.path.insert(0, str(SCRIPTS))
     try:
-        import train_classifier
+        return importlib.import_module(name)
     finally:
         sys.path.remove(str(SCRIPTS))
-    return train_classifier
+
+
+def _trainer():
+    return _script("train_classifier")
+
+
+def test_dataset_script_splits_by_terrain_and_resumes(tmp_path):
+    make = _script("make_navcam_dataset")
+    args = [str(tmp_path), "--terrains", "2", "--images", "2", "--size", "64",
+            "--terrain-size", "8"]
+    make.main(args)
+    shards = sorted(tmp_path.glob("*.npz"))
+    assert [p.name for p in shards] == ["test_60000.npz", "val_60001.npz"]
+    for p in shards:
+        with np.load(p) as z:
+            assert z["images"].shape == (2, 64, 64, 3) and z["images"].dtype == np.uint8
+            labels = z["labels"]
+            assert labels.shape == (2, 64, 64)
+            assert set(np.unique(labels).tolist()) <= set(range(NUM_CLASSES)) | {UNKNOWN_LABEL}
+            assert (labels == TerrainClass.SOIL).any()
+    stamps = [p.stat().st_mtime_ns for p in shards]
+    make.main(args)  # existing shards are kept
+    assert [p.stat().st_mtime_ns for p in shards] == stamps
 
 
 def _tiny_params(steps: int):
