@@ -1,8 +1,9 @@
 """A validated cost map with the per-map and per-goal structures the planners cache.
 
 Planning twice on the same array (same bytes, resolution and origin) reuses the
-obstacle index and, for the same goal cell, the Dijkstra heuristic: that is what makes
-a replan to the same goal cheap. The cache key is a 64-bit fingerprint of the bytes,
+obstacle index, the cheapest passable cost (classical A*'s heuristic scale) and, for the
+same goal cell, the Dijkstra heuristic: that is what makes a replan to the same goal
+cheap. The cache key is a 64-bit fingerprint of the bytes,
 computed in the same pass as the input checks, so a map edited in place is
 recognised as a new map.
 """
