@@ -295,6 +295,7 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
     curriculum stage, wall time) when it is there. ``metadata`` (e.g. the command line) is
     stored in the exported policies. Returns the trained model.
     """
+    t_start = time.perf_counter()
     out = Path(out_dir)
     ckpt = out / "checkpoints"
     resuming = resume and (ckpt / "model.zip").is_file()
@@ -328,7 +329,9 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
         if "command" in state:  # a resumed run: all its commands
             new = meta.get("command")
             meta["command"] = state["command"] if new is None else f"{state['command']} && {new}"
-        checkpointer = Checkpointer(out, curriculum, float(state.get("wall_time_s", 0.0)), meta)
+        setup_s = time.perf_counter() - t_start  # env start-up and the warm start count too
+        checkpointer = Checkpointer(out, curriculum,
+                                    float(state.get("wall_time_s", 0.0)) + setup_s, meta)
         eval_cb = EvalCallback(eval_venv, callback_on_new_best=ExportBest(checkpointer),
                                n_eval_episodes=len(config.eval_seeds),
                                eval_freq=max(1, config.eval_every_steps // config.n_envs),
