@@ -1,7 +1,7 @@
 """Warm start of a PPO policy by behaviour cloning a goal-seeking controller.
 
 A PPO policy that starts from random weights drives with a mean speed of zero: it dithers
-in place and takes most of a 2-hour budget to learn to drive at the goal at all.
+in place (no goal reached in the first 20 000 steps of the runs in ``docs/rl.md``).
 :func:`warm_start` rolls :func:`goal_seeking_action` (the ``straight`` benchmark agent's
 control law: full speed, steering ``gain * bearing / theta_ma`` clipped to [-1, 1]) in the
 training envs, with Gaussian noise on the actions it executes (not on the ones it is cloned
