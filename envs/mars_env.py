@@ -311,9 +311,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._viewer = None
         self.planned_path: np.ndarray | None = None
-        # loaded once per env, kept across terrains (raises here on missing weights)
-        self._labeller = make_classifier(cfg.classifier, cfg.classifier_weights) \
-            if cfg.classifier == "learned" else None
+        # the network (None unless "learned"), loaded once per env and kept across
+        # terrains; missing weights raise here
+        self._labeller = make_classifier(cfg.classifier, cfg.classifier_weights)
 
     # ---- terrain and scene ----------------------------------------------------------
     def _load_terrain(self, options: dict) -> None:

@@ -174,9 +174,11 @@ def terrain_texture(terrain: Terrain, texel_size_m: float | None = None,
     strata = np.tanh(2.5 * np.sin(2.0 * np.pi * height / p.ridge_band_m))  # flat-topped
     bands = 1.0 + ridge * p.ridge_band_contrast * strata
     trace = labels == TerrainClass.TRACE
-    fine = height - ndi.gaussian_filter(height, sigma=max(p.tread_scale_m / texel, 0.5),
-                                        mode="nearest")
-    tread = 1.0 + trace * p.tread_contrast * np.tanh(fine / p.tread_height_m)
+    tread = 1.0
+    if trace.any():  # the high-pass is a full-texture filter: only where traces exist
+        fine = height - ndi.gaussian_filter(height, sigma=max(p.tread_scale_m / texel, 0.5),
+                                            mode="nearest")
+        tread = 1.0 + trace * p.tread_contrast * np.tanh(fine / p.tread_height_m)
 
     rgb = colour * tint * (gain * shade * cavity * ripple * bands * tread)[..., None]
     return (np.clip(rgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)

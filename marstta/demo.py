@@ -155,7 +155,7 @@ def run_demo(out_dir: str | Path, seed: int = 3, classifier: str = "learned") ->
         save_preview(terrain, out / "terrain.png"),
         save_cost_comparison(geometry, gep, terrain.resolution, out / "costmap.png", title),
     ]
-    labeller = make_classifier(classifier) if classifier == "learned" else None
+    labeller = make_classifier(classifier)  # None for oracle and none: true labels
     paths += write_navcam_figures(out, Terrain.load(terrain_preset("medium")), size=512,
                                   labeller=labeller)
     video, info = record_episode(out / "episode.mp4", seed, classifier=classifier)

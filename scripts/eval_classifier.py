@@ -28,7 +28,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from benchmd import machine_line  # noqa: E402
-from train_classifier import load_split  # noqa: E402
+from train_classifier import load_split, shard_paths  # noqa: E402
 
 from marstta.tta.classes import CLASS_COLORS, CLASS_NAMES, NUM_CLASSES, UNKNOWN_LABEL  # noqa: E402
 from marstta.tta.classifier import (  # noqa: E402
@@ -175,7 +175,7 @@ def weak_classes(conf: np.ndarray, iou: np.ndarray, classes: np.ndarray,
 
 def dataset_shape(folder: Path) -> tuple[int, int]:
     """(terrains, images per terrain) of the data set's shards."""
-    shards = [p for p in folder.glob("*_*.npz") if not p.name.endswith(".tmp.npz")]
+    shards = shard_paths(folder)
     with np.load(shards[0]) as z:
         return len(shards), int(z["labels"].shape[0])
 

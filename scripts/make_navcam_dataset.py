@@ -239,9 +239,9 @@ def main(argv: list[str] | None = None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     p = DatasetParams(image_px=args.size, terrain_size_m=args.terrain_size)
     start = time.perf_counter()
-    todo = [(i, args.seed + i, out / f"{split_of(i)}_{args.seed + i}.npz")
-            for i in range(args.terrains)]
-    todo = [(i, seed, path, p, args.images) for i, seed, path in todo if not path.exists()]
+    jobs = ((i, args.seed + i, out / f"{split_of(i)}_{args.seed + i}.npz", p, args.images)
+            for i in range(args.terrains))
+    todo = [job for job in jobs if not job[2].exists()]
     pool = ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn")) \
         if args.workers > 1 else None
     try:

@@ -30,7 +30,7 @@ def main() -> None:
                     help="where the map's labels come from")
     args = ap.parse_args()
     terrain = Terrain.load(ROOT / "assets" / "terrains" / f"{args.preset}.npz")
-    labeller = make_classifier("learned") if args.classifier == "learned" else None
+    labeller = make_classifier(args.classifier)
     for path in write_navcam_figures(args.out, terrain, size=args.size, labeller=labeller):
         print(path)
 

@@ -71,11 +71,17 @@ class TrainParams:
             raise ValueError(f"scale must be 0 < min <= max, got {self.scale}")
 
 
+def shard_paths(folder: str | Path, split: str = "*") -> list[Path]:
+    """Sorted finished shards ``<split>_<seed>.npz`` of ``folder`` (``"*"``: every
+    split), leaving out the temporary files of a shard being written."""
+    paths = sorted(Path(folder).glob(f"{split}_*.npz"))
+    return [p for p in paths if not p.name.endswith(".tmp.npz")]
+
+
 def load_split(folder: str | Path, split: str) -> tuple[np.ndarray, np.ndarray]:
     """All ``split`` shards of ``folder``: images uint8 (N, H, W, 3), labels uint8
     (N, H, W). Raises ``ValueError`` when there is none."""
-    paths = sorted(Path(folder).glob(f"{split}_*.npz"))
-    paths = [p for p in paths if not p.name.endswith(".tmp.npz")]
+    paths = shard_paths(folder, split)
     if not paths:
         raise ValueError(f"no {split} shards ({split}_*.npz) in {folder}")
     images, labels = [], []
