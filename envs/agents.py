@@ -29,9 +29,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from marstta.planners.controller import PursuitParams
-
 from .navigator import Navigator, NavigatorParams, pose_from_state
+from .rover import GEOMETRY
 
 
 class Agent(Protocol):
@@ -68,6 +67,12 @@ def make_agent(name: str, perception: str = "ground_truth", **options: Any) -> A
     return _AGENTS[name](perception=perception, **options)
 
 
+def steer_toward(bearing_rad: float | np.ndarray, gain: float = 2.0) -> float | np.ndarray:
+    """The straight-to-goal steering law: command in [-1, 1] proportional to the goal's
+    bearing (rad, left positive), full lock from ``max_steer / gain`` on."""
+    return np.clip(gain * np.asarray(bearing_rad) / GEOMETRY.max_steer_rad, -1.0, 1.0)
+
+
 class StraightToGoal:
     """Baseline with no map: steer toward the goal at full speed."""
 
@@ -77,14 +82,12 @@ class StraightToGoal:
 
     def reset(self, env: Any, obs: dict, info: dict) -> None:
         self._goal = np.asarray(env.unwrapped.goal, dtype=np.float64)
-        self._max_steer = math.atan(PursuitParams().wheelbase_m / PursuitParams().min_turn_radius_m)
 
     def act(self, obs: dict, info: dict) -> np.ndarray:
         pose, _, _ = pose_from_state(obs["state"])
         bearing = math.atan2(self._goal[1] - pose[1], self._goal[0] - pose[0]) - pose[2]
         bearing = math.atan2(math.sin(bearing), math.cos(bearing))
-        steer = max(-1.0, min(1.0, self.gain * bearing / self._max_steer))
-        return np.array([1.0, steer], np.float32)
+        return np.array([1.0, steer_toward(bearing, self.gain)], np.float32)
 
     def stats(self) -> dict[str, float]:
         return {"planning_time_s": 0.0, "replans": 0}

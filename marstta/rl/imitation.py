@@ -23,7 +23,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
-from marstta.envs.rover import GEOMETRY
+from marstta.envs.agents import steer_toward
 from marstta.tta.validation import non_negative
 
 from .checks import positive_int
@@ -34,7 +34,7 @@ def goal_seeking_action(goal: np.ndarray, gain: float = 2.0) -> np.ndarray:
     steering toward the goal's bearing."""
     g = np.asarray(goal, np.float64).reshape(-1, 3)
     bearing = np.arctan2(g[:, 1], g[:, 0])
-    steer = np.clip(gain * bearing / GEOMETRY.max_steer_rad, -1.0, 1.0)
+    steer = steer_toward(bearing, gain)
     return np.stack([np.ones_like(steer), steer], axis=1).astype(np.float32)
 
 
