@@ -2,11 +2,17 @@
 
 Reads the shards of ``scripts/make_navcam_dataset.py`` (train and val splits), and
 trains :class:`marstta.tta.segmentation.SegNet` with AdamW, a linear warm-up and a
-cosine learning-rate decay, and pixel cross-entropy weighted by inverse square-root
-class frequency (255 ignored). Augmentation (paper section 4.1 plus colour jitter):
-random resize by ``scale``, random crop of ``crop_px`` (padded with ignored pixels
-when the image is smaller), horizontal mirror, brightness, contrast, saturation and
-per-channel gain. Every ``val_every`` steps the validation mIoU (eq. 18) is logged
+cosine learning-rate decay. The loss is pixel cross-entropy weighted by inverse
+square-root class frequency plus ``jaccard_weight`` times a soft Jaccard loss (one
+minus the differentiable IoU of the softmax, averaged over the classes in the batch),
+which optimises the eq. 18 score itself and does not let a class of 0.03 % of the
+pixels vanish in the mean (255 ignored by both). Augmentation (paper section 4.1
+plus colour jitter): random resize by ``scale``, random crop of ``crop_px`` (padded
+with ignored pixels when the image is smaller; a ``focus_fraction`` of the crops is
+placed over a pixel of a class drawn uniformly from the classes of the training set,
+so that rare classes are seen as often as common ones), horizontal mirror,
+brightness, contrast, saturation and per-channel gain. Every ``val_every`` steps the
+validation mIoU (eq. 18) is logged
 (``log.jsonl``: step, loss, lr, val mIoU, per-class IoU, elapsed time) and the best
 network is saved as ``best.pt`` / ``best.json``; ``state.pt`` (network, optimiser,
 step and random states) is written every ``checkpoint_every`` steps, and ``--resume``
@@ -49,6 +55,8 @@ class TrainParams:
     weight_decay: float = 1e-4
     warmup_steps: int = 100
     class_weight_power: float = 0.5  #: weight ~ frequency ** -power
+    jaccard_weight: float = 1.0  #: weight of the soft Jaccard loss next to cross-entropy
+    focus_fraction: float = 0.5  #: share of crops placed over a drawn class
     scale: tuple[float, float] = (0.7, 1.5)  #: resize factor
     mirror: float = 0.5  #: probability of a left-right flip
     brightness: float = 0.25  #: gain in [1 - b, 1 + b]
@@ -67,6 +75,10 @@ class TrainParams:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         if self.crop_px % 16:
             raise ValueError(f"crop_px must be a multiple of 16, got {self.crop_px}")
+        if not 0.0 <= self.focus_fraction <= 1.0:
+            raise ValueError(f"focus_fraction must be in [0, 1], got {self.focus_fraction}")
+        if not self.jaccard_weight >= 0.0:
+            raise ValueError(f"jaccard_weight must be >= 0, got {self.jaccard_weight}")
         if not 0.0 < self.scale[0] <= self.scale[1]:
             raise ValueError(f"scale must be 0 < min <= max, got {self.scale}")
 
@@ -103,8 +115,10 @@ def class_weights(labels: np.ndarray, power: float) -> np.ndarray:
 
 
 def augment(image: np.ndarray, label: np.ndarray, p: TrainParams,
-            rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:
-    """One augmented crop: float (3, crop, crop) RGB in [0, 1] and int64 (crop, crop)."""
+            rng: np.random.Generator,
+            anchor: tuple[int, int] | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """One augmented crop: float (3, crop, crop) RGB in [0, 1] and int64 (crop, crop);
+    the crop holds the pixel ``anchor`` (row, col) of ``image`` when one is given."""
     x = torch.from_numpy(image).permute(2, 0, 1)[None].float() / 255.0
     y = torch.from_numpy(label)[None, None].float()
     h, w = image.shape[:2]
@@ -117,8 +131,12 @@ def augment(image: np.ndarray, label: np.ndarray, p: TrainParams,
     if ph or pw:
         x = F.pad(x, (0, pw, 0, ph), value=0.0)
         y = F.pad(y, (0, pw, 0, ph), value=float(UNKNOWN_LABEL))
-    r0 = int(rng.integers(0, x.shape[-2] - c + 1))
-    c0 = int(rng.integers(0, x.shape[-1] - c + 1))
+    # "nearest" resizing gives output pixel i the input pixel floor(i * h / size[0]):
+    # the first output pixel showing input row a is ceil(a * size[0] / h)
+    at = (None, None) if anchor is None else (math.ceil(anchor[0] * size[0] / h),
+                                              math.ceil(anchor[1] * size[1] / w))
+    r0 = _crop_start(x.shape[-2], c, at[0], rng)
+    c0 = _crop_start(x.shape[-1], c, at[1], rng)
     x, y = x[0, :, r0:r0 + c, c0:c0 + c], y[0, 0, r0:r0 + c, c0:c0 + c]
     if rng.random() < p.mirror:
         x, y = x.flip(-1), y.flip(-1)
@@ -133,13 +151,76 @@ def augment(image: np.ndarray, label: np.ndarray, p: TrainParams,
     return x.clamp(0.0, 1.0), y.long()
 
 
-def batch(images: np.ndarray, labels: np.ndarray, p: TrainParams,
-          rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+def _crop_start(size: int, crop: int, anchor: int | None, rng: np.random.Generator) -> int:
+    """First index of a ``crop``-long window of ``size`` (>= crop) holding the index
+    ``anchor`` (None: any window), drawn uniformly."""
+    lo, hi = 0, size - crop
+    if anchor is not None:
+        a = min(anchor, size - 1)
+        lo, hi = max(lo, a - crop + 1), min(hi, a)
+    return int(rng.integers(lo, hi + 1))
+
+
+def images_by_class(labels: np.ndarray) -> dict[int, np.ndarray]:
+    """For each class of ``labels`` uint8 (N, H, W): int64 indices of the images
+    holding it."""
+    present = np.zeros((len(labels), NUM_CLASSES), bool)
+    for i, lab in enumerate(labels):
+        present[i] = np.bincount(lab.ravel(), minlength=256)[:NUM_CLASSES] > 0
+    return {c: np.flatnonzero(present[:, c]) for c in range(NUM_CLASSES) if present[:, c].any()}
+
+
+def draw_sample(labels: np.ndarray, by_class: dict[int, np.ndarray], p: TrainParams,
+                rng: np.random.Generator) -> tuple[int, tuple[int, int] | None]:
+    """An image index and a crop anchor: with probability ``p.focus_fraction`` a random
+    pixel of a class drawn uniformly from ``by_class`` (of :func:`images_by_class`) in
+    an image holding it, else a uniform image and no anchor."""
+    if rng.random() >= p.focus_fraction:
+        return int(rng.integers(0, len(labels))), None
+    classes = sorted(by_class)
+    cls = classes[int(rng.integers(0, len(classes)))]
+    i = int(rng.choice(by_class[cls]))
+    pixels = np.flatnonzero(labels[i] == cls)
+    r, col = divmod(int(rng.choice(pixels)), labels.shape[2])
+    return i, (r, col)
+
+
+def batch(images: np.ndarray, labels: np.ndarray, by_class: dict[int, np.ndarray],
+          p: TrainParams, rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:
     """A training batch: normalised float (B, 3, crop, crop), int64 (B, crop, crop)."""
-    idx = rng.integers(0, len(images), p.batch)
-    xs, ys = zip(*(augment(images[i], labels[i], p, rng) for i in idx), strict=True)
+    samples = [draw_sample(labels, by_class, p, rng) for _ in range(p.batch)]
+    xs, ys = zip(*(augment(images[i], labels[i], p, rng, anchor) for i, anchor in samples),
+                 strict=True)
     x = torch.stack(xs) * 255.0
     return normalise(x, p.model), torch.stack(ys)
+
+
+def soft_jaccard_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Mean over the classes in ``target`` of 1 - soft IoU of the softmax of ``logits``
+    (B, C, H, W) and the one-hot ``target`` (B, H, W) int64, ``UNKNOWN_LABEL`` pixels
+    left out; sums over the whole batch (eq. 18 with probabilities for counts)."""
+    valid = target != UNKNOWN_LABEL
+    prob = logits.softmax(1).permute(1, 0, 2, 3)[:, valid]  # (C, P)
+    truth = target[valid]
+    classes = truth.unique()
+    if len(classes) == 0:
+        return logits.sum() * 0.0
+    prob = prob[classes]
+    onehot = (truth[None] == classes[:, None]).to(prob.dtype)
+    inter = (prob * onehot).sum(1)
+    union = prob.sum(1) + onehot.sum(1) - inter
+    return (1.0 - inter / union).mean()
+
+
+def training_loss(logits: torch.Tensor, target: torch.Tensor, weights: torch.Tensor,
+                  p: TrainParams) -> torch.Tensor:
+    """The minimised loss of logits (B, C, H, W) against int64 ``target`` (B, H, W):
+    cross-entropy with class ``weights`` (C,) plus ``p.jaccard_weight`` times
+    :func:`soft_jaccard_loss`."""
+    loss = F.cross_entropy(logits, target, weight=weights, ignore_index=UNKNOWN_LABEL)
+    if p.jaccard_weight:
+        loss = loss + p.jaccard_weight * soft_jaccard_loss(logits, target)
+    return loss
 
 
 def learning_rate(step: int, p: TrainParams) -> float:
@@ -193,6 +274,7 @@ def train(train_set: tuple[np.ndarray, np.ndarray], val_set: tuple[np.ndarray, n
     model = SegNet(config).to(memory_format=torch.channels_last)  # faster CPU convolutions
     opt = torch.optim.AdamW(model.parameters(), lr=p.lr, weight_decay=p.weight_decay)
     weights = torch.from_numpy(class_weights(labels, p.class_weight_power))
+    by_class = images_by_class(labels)
     step, best, elapsed0 = 0, -1.0, 0.0
     state_path = out / "state.pt"
     if resume and state_path.exists():
@@ -238,9 +320,9 @@ def train(train_set: tuple[np.ndarray, np.ndarray], val_set: tuple[np.ndarray, n
             break
         for g in opt.param_groups:
             g["lr"] = learning_rate(step, p)
-        x, y = batch(images, labels, p, rng)
-        x = x.contiguous(memory_format=torch.channels_last)
-        loss = F.cross_entropy(model(x), y, weight=weights, ignore_index=UNKNOWN_LABEL)
+        x, y = batch(images, labels, by_class, p, rng)
+        loss = training_loss(model(x.contiguous(memory_format=torch.channels_last)), y,
+                             weights, p)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -271,6 +353,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--batch", type=int, default=TrainParams.batch)
     ap.add_argument("--crop", type=int, default=TrainParams.crop_px)
     ap.add_argument("--lr", type=float, default=TrainParams.lr)
+    ap.add_argument("--jaccard", type=float, default=TrainParams.jaccard_weight,
+                    help="weight of the soft Jaccard loss (0: cross-entropy only)")
+    ap.add_argument("--focus", type=float, default=TrainParams.focus_fraction,
+                    help="share of crops placed over a pixel of a drawn class")
     ap.add_argument("--seed", type=int, default=TrainParams.seed)
     ap.add_argument("--minutes", type=float, default=None, help="wall-clock limit")
     ap.add_argument("--threads", type=int, default=2)
@@ -279,7 +365,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     p = TrainParams(steps=args.steps, batch=args.batch, crop_px=args.crop, lr=args.lr,
-                    seed=args.seed)
+                    jaccard_weight=args.jaccard, focus_fraction=args.focus, seed=args.seed)
     train_set, val_set = load_split(args.data, "train"), load_split(args.data, "val")
     print(f"train {len(train_set[0])} images, val {len(val_set[0])} images")
     recs = train(train_set, val_set, args.out, p, resume=args.resume,

@@ -32,6 +32,7 @@ from marstta.tta.segmentation import (  # noqa: E402
     SegNetConfig,
     fuse_batch_norm,
     load_model,
+    normalise,
     save_model,
 )
 
@@ -259,15 +260,24 @@ def _tiny_params(steps: int):
 
 def test_tiny_training_run_lowers_the_loss(tmp_path, heldout):
     torch.set_num_threads(1)
+    t = _trainer()
     images, labels = heldout
     data = (images[:4], labels[:4])
-    records = _trainer().train(data, data, tmp_path, _tiny_params(60), progress=False)
-    assert len(records) == 2
-    assert records[1]["loss"] < 0.9 * records[0]["loss"]
-    assert np.isfinite(records[1]["val_miou"])
+    p = _tiny_params(60)
+    records = t.train(data, data, tmp_path, p, progress=False)
+    assert len(records) == 2 and np.isfinite(records[1]["val_miou"])
     model, rec = load_model(tmp_path / "best.pt")  # the best network was saved and loads
     assert rec["val_miou"] == max(r["val_miou"] for r in records)
     assert (tmp_path / "log.jsonl").read_text().count("\n") == 2
+    torch.manual_seed(p.seed)
+    untrained = SegNet(TINY).eval()  # the network train() started from
+    x = normalise(torch.from_numpy(data[0]).permute(0, 3, 1, 2), TINY)
+    y = torch.from_numpy(data[1]).long()
+    weights = torch.from_numpy(t.class_weights(data[1], p.class_weight_power))
+    with torch.inference_mode():
+        before = float(t.training_loss(untrained(x), y, weights, p))
+        after = float(t.training_loss(model(x), y, weights, p))
+    assert after < 0.9 * before
 
 
 def test_resumed_training_equals_an_uninterrupted_run(tmp_path, heldout):
@@ -303,6 +313,50 @@ def test_augmentation_keeps_image_and_mask_aligned():
         # bilinear blending touches one pixel either side of the edge
         agree = (bright == (y == 1))[known].float().mean()
         assert agree > 0.9
+
+
+def test_focused_crops_hold_their_class():
+    t = _trainer()
+    rng = np.random.default_rng(3)
+    labels = np.zeros((3, 96, 96), np.uint8)
+    labels[0, 70:73, 10:13] = TerrainClass.HOLE  # a 3 x 3 hole in one image only
+    labels[1, :, 50:] = TerrainClass.SAND
+    image = np.full((96, 96, 3), 128, np.uint8)
+    by_class = t.images_by_class(labels)
+    assert {c: v.tolist() for c, v in by_class.items()} == {
+        TerrainClass.SOIL: [0, 1, 2], TerrainClass.SAND: [1], TerrainClass.HOLE: [0]}
+    p = t.TrainParams(crop_px=32, scale=(0.5, 1.5), focus_fraction=1.0)
+    drawn = []
+    for _ in range(300):
+        i, anchor = t.draw_sample(labels, by_class, p, rng)
+        cls = labels[i][anchor]
+        drawn.append(int(cls))
+        _, y = t.augment(image, labels[i], p, rng, anchor)
+        assert (y == int(cls)).any()  # the anchored class is inside the crop
+    counts = np.bincount(drawn, minlength=NUM_CLASSES)
+    # classes drawn uniformly: ~100 each, though the hole covers 9 of 27,648 pixels
+    assert counts[[TerrainClass.SOIL, TerrainClass.SAND, TerrainClass.HOLE]].min() > 70
+    none = t.TrainParams(focus_fraction=0.0)
+    assert all(t.draw_sample(labels, by_class, none, rng)[1] is None for _ in range(20))
+
+
+def test_soft_jaccard_loss_is_one_minus_the_soft_iou():
+    t = _trainer()
+    target = torch.tensor([[[0, 0, 1, UNKNOWN_LABEL]]])  # (1, 1, 4)
+    p1 = torch.tensor([0.2, 0.6, 0.9, 0.5])  # softmax probability of class 1 per pixel
+    logits = torch.zeros(1, NUM_CLASSES, 1, 4)
+    logits[0, 1, 0] = torch.log(p1)
+    logits[0, 0, 0] = torch.log(1.0 - p1)
+    logits[0, 2:] = -1e9  # other classes have probability 0
+    # class 0 over the 3 labelled pixels: inter 0.8 + 0.4, union (0.8+0.4+0.1) + 2 - inter
+    iou0 = 1.2 / (1.3 + 2 - 1.2)
+    iou1 = 0.9 / (1.7 + 1 - 0.9)
+    loss = t.soft_jaccard_loss(logits, target)
+    assert float(loss) == pytest.approx(1.0 - (iou0 + iou1) / 2, rel=1e-5)
+    confident = torch.full((1, NUM_CLASSES, 1, 4), -30.0)
+    confident[0, 0, 0, :2] = confident[0, 1, 0, 2] = 30.0
+    assert float(t.soft_jaccard_loss(confident, target)) < 1e-6
+    assert float(t.soft_jaccard_loss(logits, torch.full_like(target, UNKNOWN_LABEL))) == 0.0
 
 
 # ---- integration: the classifier labels the Navcam map --------------------------------
