@@ -6,7 +6,8 @@ the pose. A pose collides when a grid cell the rectangle touches is impassable
 
 1. a lower bound on the distance to the nearest impassable cell (Euclidean distance
    transform of a coarse max-pooled grid): a pose whose circumscribed circle is clear
-   is free (most poses on open ground);
+   is free (most poses on open ground), and so is one whose two discs covering the
+   front and rear halves of the rectangle are clear;
 2. the same rectangle on the coarse max-pooled grid: clear there means clear;
 3. the rectangle on the map grid.
 
@@ -186,15 +187,33 @@ def _table_hits(next_col: np.ndarray, c0: np.ndarray, c1: np.ndarray, rows_half:
     return False
 
 
+def disc_cover(half_len_m: float, half_wid_m: float) -> tuple[float, float]:
+    """(offset along the heading, radius), metres, of the two discs centred at
+    +-offset that cover the rectangle of these half extents: each covers one half."""
+    return half_len_m / 2, math.hypot(half_len_m / 2, half_wid_m)
+
+
+@njit(cache=True, inline="always")
+def _disc_clear(x: float, y: float, r: float, resolution: float, ox: float, oy: float,
+                free_radius: np.ndarray, block: int, rows: int, cols: int) -> bool:
+    """True when the disc of radius r (metres) at (x, y) is surely free."""
+    u, v = (x - ox) / resolution, (y - oy) / resolution
+    if u < 0.0 or v < 0.0 or u >= cols or v >= rows:
+        return False
+    return free_radius[int(v) // block, int(u) // block] > r
+
+
 @njit(cache=True, inline="always")
 def footprint_collides(x: float, y: float, yaw: float, resolution: float, ox: float, oy: float,
-                       radius: float, next_col: np.ndarray, coarse_next: np.ndarray,
+                       radius: float, disc_offset: float, disc_radius: float,
+                       next_col: np.ndarray, coarse_next: np.ndarray,
                        free_radius: np.ndarray, block: int,
                        f0: np.ndarray, f1: np.ndarray, f_half: int,
                        k0: np.ndarray, k1: np.ndarray, k_half: int) -> bool:
     """True when the footprint at pose (x, y, yaw), metres and radians, may touch an
-    impassable cell or leave the map. ``radius`` is the circumscribed radius; (f0, f1,
-    f_half) and (k0, k1, k_half) the span tables of the map and coarse grids."""
+    impassable cell or leave the map. ``radius`` is the circumscribed radius,
+    ``disc_offset`` and ``disc_radius`` the two covering discs of :func:`disc_cover`;
+    (f0, f1, f_half) and (k0, k1, k_half) the span tables of the map and coarse grids."""
     rows, cols = next_col.shape[0], next_col.shape[1] - 1
     u, v = (x - ox) / resolution, (y - oy) / resolution
     if u < 0.0 or v < 0.0 or u >= cols or v >= rows:
@@ -205,6 +224,12 @@ def footprint_collides(x: float, y: float, yaw: float, resolution: float, ox: fl
         return False
     if next_col[ci, cj] == cj:
         return True
+    ax, ay = disc_offset * math.cos(yaw), disc_offset * math.sin(yaw)
+    if (_disc_clear(x + ax, y + ay, disc_radius, resolution, ox, oy, free_radius, block,
+                    rows, cols)
+            and _disc_clear(x - ax, y - ay, disc_radius, resolution, ox, oy, free_radius,
+                            block, rows, cols)):
+        return False
     n_yaw = f0.shape[0]
     k = int(round((yaw % (2.0 * math.pi)) * n_yaw / (2.0 * math.pi))) % n_yaw
     if not _table_hits(coarse_next, k0, k1, k_half, k, bi, bj):

@@ -1,4 +1,5 @@
-"""Heuristics: the octile distance of equation 14 and a cost-aware grid Dijkstra.
+"""Heuristics: the octile distance of equation 14, a cost-aware grid Dijkstra and a
+lower bound on the turning a forward path needs.
 
 The Dijkstra runs from the goal over a coarse grid (``PlannerParams.heuristic_cell_m``)
 whose cells carry the cheapest per-metre cost ``1 + cost_weight * c`` of their passable
@@ -10,6 +11,14 @@ the rover's centre can never be, so an infinite value means the goal is truly
 unreachable, and the values are close to a lower bound of the search cost
 (8-connected steps overestimate straight lines by at most 8 %, as the octile distance
 of equation 14 itself does).
+
+:func:`turn_bound` is a true lower bound (no approximation) on the heading change of any
+forward path to the goal region; times the cheapest steering cost per radian it bounds
+the steering part of the hybrid search's g, which the two distances above leave out, so
+their sum stays as admissible as the Dijkstra term. It is not consistent on its own
+(one primitive can lower it by more than the primitive's steering cost when the goal
+bearing swings near the goal); the search does not reopen closed bins, so its guarantee
+is the one it already had: every path it returns is valid, not that it is the cheapest.
 """
 
 from __future__ import annotations
@@ -30,6 +39,36 @@ def octile(dx: float, dy: float) -> float:
     """Equation 14: ``max(|dx|, |dy|) + (sqrt 2 - 1) min(|dx|, |dy|)``, same units as dx."""
     ax, ay = abs(dx), abs(dy)
     return max(ax, ay) + (math.sqrt(2.0) - 1.0) * min(ax, ay)
+
+
+@njit(cache=True, inline="always")
+def _angle_between(a: float, b: float) -> float:
+    """Distance on the circle between angles a and b, radians in [0, pi]."""
+    return abs((a - b + math.pi) % (2.0 * math.pi) - math.pi)
+
+
+@njit(cache=True, inline="always")
+def turn_bound(x: float, y: float, yaw: float, gx: float, gy: float, gyaw: float,
+               has_gyaw: bool, tol_pos: float, tol_yaw: float) -> float:
+    """Lower bound, radians, on the total heading change of any forward path from pose
+    (x, y, yaw) to a point within ``tol_pos`` metres of (gx, gy), ending within
+    ``tol_yaw`` of ``gyaw`` when ``has_gyaw``.
+
+    A forward path's mean velocity points along its chord (bearing b): if its heading
+    sweeps less than pi it passes through b, so it turns at least
+    ``|yaw - b| + |b - yaw_end|``; otherwise it turns at least pi. The end may lie
+    anywhere within the tolerance, which moves b by at most ``asin(tol_pos / d)``.
+    """
+    d = math.hypot(gx - x, gy - y)
+    end = _angle_between(yaw, gyaw) - tol_yaw if has_gyaw else 0.0
+    if d <= tol_pos:
+        return max(end, 0.0)
+    slack = math.asin(tol_pos / d)
+    b = math.atan2(gy - y, gx - x)
+    via = max(_angle_between(yaw, b) - slack, 0.0)
+    if has_gyaw:
+        via += max(_angle_between(b, gyaw) - slack - tol_yaw, 0.0)
+    return max(min(via, math.pi), end, 0.0)
 
 
 @dataclass(frozen=True)

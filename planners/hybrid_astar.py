@@ -11,7 +11,11 @@ an edge costs (equation 15)
 
 over the cells under the arc, where ``steer_weight * |phi|`` is equation 17 (steering
 beyond theta_ma does not exist among the primitives: its cost is infinite). The
-heuristic is ``max(octile (eq. 14), grid Dijkstra)``. Every ``analytic_every``
+heuristic bounds the two parts of g apart and adds them: ``max(octile (eq. 14), grid
+Dijkstra)`` for the terrain part, and for the steering part the cheapest steering cost
+per radian (``PlannerParams.min_turn_cost_per_rad``) times a lower bound on the turning
+any forward path to the goal needs (:func:`.heuristics.turn_bound`; without it the
+search fans out over every heading near a start that faces away from the goal). Every ``analytic_every``
 expansions near the goal a Dubins shot is scored with these same costs and queued as a
 goal candidate: it wins only if nothing in the open list can beat it.
 """
@@ -28,9 +32,9 @@ from numba import njit
 
 from .costmap import CostMap
 from .dubins import WORDS, dubins_samples, dubins_shortest, dubins_walker, walk_pose
-from .footprint import SpanTable, footprint_collides, span_table
+from .footprint import SpanTable, disc_cover, footprint_collides, span_table
 from .heap import heap_grow, heap_new, heap_pop, heap_push
-from .heuristics import octile
+from .heuristics import octile, turn_bound
 from .metrics import path_cost, path_length
 from .motion import Primitives, build_primitives
 from .params import PlannerParams
@@ -77,21 +81,30 @@ def _grow(a: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _heuristic(x: float, y: float, gx: float, gy: float, res: float, ox: float, oy: float,
-               hdist: np.ndarray, hblock: int, hcell: float) -> float:
+def _heuristic(x: float, y: float, yaw: float, goal: tuple, res: float, ox: float,
+               oy: float, hdist: np.ndarray, hblock: int, hcell: float,
+               turn_cost: float) -> float:
+    """``max(octile, grid Dijkstra)`` for the terrain part of g plus ``turn_cost``
+    (per radian) times :func:`turn_bound` for its steering part; ``goal`` is
+    ``(gx, gy, gyaw, has_gyaw, tol_pos, tol_yaw)``."""
     i = int((y - oy) / res) // hblock
     j = int((x - ox) / res) // hblock
     d = hdist[i, j]
     if not np.isfinite(d):
         return np.inf
-    return max(octile(x - gx, y - gy), d - hcell)
+    gx, gy = goal[0], goal[1]
+    h = max(octile(x - gx, y - gy), d - hcell)
+    if turn_cost > 0.0:
+        h += turn_cost * turn_bound(x, y, yaw, gx, gy, goal[2], goal[3], goal[4], goal[5])
+    return h
 
 
 @njit(cache=True, inline="always")
 def _collides(x: float, y: float, yaw: float, fp: tuple) -> bool:
     """:func:`footprint_collides` with its map arguments bundled in ``fp``."""
     return footprint_collides(x, y, yaw, fp[0], fp[1], fp[2], fp[3], fp[4], fp[5], fp[6],
-                              fp[7], fp[8], fp[9], fp[10], fp[11], fp[12], fp[13])
+                              fp[7], fp[8], fp[9], fp[10], fp[11], fp[12], fp[13], fp[14],
+                              fp[15])
 
 
 @njit(cache=True, inline="always")
@@ -152,7 +165,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
            prim_steer_cost: np.ndarray, prim_dir: np.ndarray, step: float, sample_ds: float,
            check_every: int,
            cost: np.ndarray, res: float, ox: float, oy: float, fp: tuple,
-           hdist: np.ndarray, hblock: int, hcell: float, h_weight: float,
+           hdist: np.ndarray, hblock: int, hcell: float, h_weight: float, turn_cost: float,
            bin_size: float, n_headings: int,
            cost_weight: float, steer_weight: float, steer_change_weight: float,
            reverse_weight: float, rho: float, max_steer: float,
@@ -175,7 +188,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
         t_start = time.perf_counter()
     n_prims, n_samples = prim_samples.shape[0], prim_samples.shape[1]
     rows, cols = cost.shape
-    radius, free_rad, fblock = fp[3], fp[6], fp[7]
+    radius, free_rad, fblock = fp[3], fp[8], fp[9]
     inv_res, inv_bin = 1.0 / res, 1.0 / bin_size
     two_pi = 2.0 * math.pi
     cap = 1 << 14
@@ -192,7 +205,9 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     size = 0
     dyaw_bin = two_pi / n_headings
 
-    h0 = h_weight * _heuristic(sx, sy, gx, gy, res, ox, oy, hdist, hblock, hcell)
+    goal = (gx, gy, gyaw, has_gyaw, tol_pos, tol_yaw)
+    h0 = h_weight * _heuristic(sx, sy, syaw, goal, res, ox, oy, hdist, hblock, hcell,
+                               turn_cost)
     if not np.isfinite(h0):
         e = np.empty(0)
         return NO_PATH, -1, -1, 0.0, 0.0, 0.0, 0, e, e, e, links[:0, 0], links[:0, 1]
@@ -257,15 +272,34 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 shot_node, shot_w, shot_l0, shot_l1, shot_l2 = item, w, l0, l1, l2
                 size = heap_push(keys, items, size, best_shot, -1)
         c0, s0 = math.cos(yaw), math.sin(yaw)
+        last = n_samples - 1
         for p in range(n_prims):
+            # the child's bin first: a closed bin, or one whose node beats any sweep of
+            # this primitive (every sample costs at least ``sample_ds``), skips the sweep
+            dx, dy = prim_samples[p, last, 0], prim_samples[p, last, 1]
+            px = x + c0 * dx - s0 * dy
+            py = y + s0 * dx + c0 * dy
+            if px < ox or py < oy or (px - ox) * inv_res >= cols or (py - oy) * inv_res >= rows:
+                continue
+            pyaw = yaw + prim_samples[p, last, 2]
+            if pyaw < 0.0 or pyaw >= two_pi:
+                pyaw = pyaw % two_pi
+            bx, by = int((px - ox) * inv_bin), int((py - oy) * inv_bin)
+            heading = int(round(pyaw / dyaw_bin)) % n_headings
+            j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
+            node = pool[j] if j >= 0 else -1
+            scale = reverse_weight if prim_dir[p] < 0.0 else 1.0
+            steer_edge = prim_steer_cost[p] + steer_change_weight * abs(prim_steer[p]
+                                                                        - steer_parent)
+            if node >= 0 and (nclosed[node] or g + (n_samples * sample_ds * scale
+                                                    + steer_edge) >= nodes[node, 3] - _EPS):
+                continue
             acc = 0.0
             valid = True
-            px = py = pyaw = 0.0
             for i in range(n_samples):
                 dx, dy = prim_samples[p, i, 0], prim_samples[p, i, 1]
-                px = x + c0 * dx - s0 * dy
-                py = y + s0 * dx + c0 * dy
-                u, v = (px - ox) * inv_res, (py - oy) * inv_res
+                sx_, sy_ = x + c0 * dx - s0 * dy, y + s0 * dx + c0 * dy
+                u, v = (sx_ - ox) * inv_res, (sy_ - oy) * inv_res
                 if u < 0.0 or v < 0.0 or u >= cols or v >= rows:
                     valid = False
                     break
@@ -277,26 +311,16 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 acc += 1.0 + cost_weight * c
                 # the clearance bound inline: a call passing arrays costs refcounting
                 if (prim_check[i] and free_rad[ci // fblock, cj // fblock] <= radius
-                        and _collides(px, py, yaw + prim_samples[p, i, 2], fp)):
+                        and _collides(sx_, sy_, yaw + prim_samples[p, i, 2], fp)):
                     valid = False
                     break
             if not valid:
                 continue
-            pyaw = yaw + prim_samples[p, n_samples - 1, 2]
-            if pyaw < 0.0 or pyaw >= two_pi:
-                pyaw = pyaw % two_pi
-            bx, by = int((px - ox) * inv_bin), int((py - oy) * inv_bin)
-            heading = int(round(pyaw / dyaw_bin)) % n_headings
-            j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
-            node = pool[j] if j >= 0 else -1
-            edge = acc * sample_ds
-            if prim_dir[p] < 0.0:
-                edge *= reverse_weight
-            edge += prim_steer_cost[p] + steer_change_weight * abs(prim_steer[p] - steer_parent)
-            gc = g + edge
-            if node >= 0 and (nclosed[node] or gc >= nodes[node, 3] - _EPS):
+            gc = g + (acc * sample_ds * scale + steer_edge)
+            if node >= 0 and gc >= nodes[node, 3] - _EPS:
                 continue
-            hc = h_weight * _heuristic(px, py, gx, gy, res, ox, oy, hdist, hblock, hcell)
+            hc = h_weight * _heuristic(px, py, pyaw, goal, res, ox, oy, hdist, hblock, hcell,
+                                       turn_cost)
             if not np.isfinite(hc):
                 continue
             if node < 0:
@@ -344,8 +368,7 @@ def _primitives(params: PlannerParams) -> Primitives:
 
 @functools.lru_cache(maxsize=16)
 def _tables(params: PlannerParams, resolution: float, block: int) -> tuple[SpanTable, SpanTable]:
-    half_len = params.rover_length_m / 2 + params.footprint_padding_m
-    half_wid = params.rover_width_m / 2 + params.footprint_padding_m
+    half_len, half_wid = params.footprint_half_m
     n = params.footprint_yaw_bins
     return (span_table(half_len, half_wid, resolution, n),
             span_table(half_len, half_wid, block * resolution, n))
@@ -375,7 +398,8 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
     res, (ox, oy) = cm.resolution, cm.origin
     obst = cm.obstacles(params.footprint_cell_m)
     fine, coarse = _tables(params, res, obst.block)
-    fp = (res, ox, oy, params.footprint_radius_m, obst.next_col, obst.coarse_next,
+    fp = (res, ox, oy, params.footprint_radius_m, *disc_cover(*params.footprint_half_m),
+          obst.next_col, obst.coarse_next,
           obst.free_radius_m, obst.block, fine.c0, fine.c1, fine.rows_half,
           coarse.c0, coarse.c1, coarse.rows_half)
     t1 = time.perf_counter()
@@ -404,7 +428,8 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
         prims.samples, prims.check, prims.steer, prims.steer_cost, prims.direction,
         prims.length_m,
         prims.sample_ds, check_every, cm.cost, res, ox, oy, fp, h.dist, h.block, h.cell_m,
-        params.heuristic_weight, params.bin_size_m, params.num_headings, params.cost_weight,
+        params.heuristic_weight, params.min_turn_cost_per_rad, params.bin_size_m,
+        params.num_headings, params.cost_weight,
         params.steer_weight, params.steer_change_weight, params.reverse_weight,
         params.min_turn_radius_m, params.max_steer_rad, params.analytic_every,
         params.analytic_max_dist_m, params.max_expansions, max(params.max_time_s - (t2 - t0), 0.0))

@@ -143,15 +143,30 @@ class PlannerParams:
         return 1.0 / self.min_turn_radius_m
 
     @property
+    def min_turn_cost_per_rad(self) -> float:
+        """Cheapest steering cost (equation 17) per radian of heading change, forward:
+        the full-lock primitive's ``steer_weight * theta_ma / (step_m / R_mr)``
+        (``phi / tan(phi)`` falls with phi). 0 with ``allow_reverse``, where heading no
+        longer gives the direction of travel."""
+        if self.allow_reverse:
+            return 0.0
+        return self.steer_weight * self.max_steer_rad * self.min_turn_radius_m / self.step_m
+
+    @property
     def step_m(self) -> float:
         """Arc length of one primitive: the full-lock arc turns one heading bin, metres."""
         return self.min_turn_radius_m * 2.0 * math.pi / self.num_headings
 
     @property
+    def footprint_half_m(self) -> tuple[float, float]:
+        """Half length and half width of the padded footprint rectangle, metres."""
+        return (self.rover_length_m / 2 + self.footprint_padding_m,
+                self.rover_width_m / 2 + self.footprint_padding_m)
+
+    @property
     def footprint_radius_m(self) -> float:
         """Circumscribed radius of the padded footprint rectangle, metres."""
-        return math.hypot(self.rover_length_m / 2 + self.footprint_padding_m,
-                          self.rover_width_m / 2 + self.footprint_padding_m)
+        return math.hypot(*self.footprint_half_m)
 
     @property
     def inscribed_radius_m(self) -> float:

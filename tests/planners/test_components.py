@@ -23,9 +23,14 @@ from marstta.planners.dubins import (
     dubins_word,
     walk_pose,
 )
-from marstta.planners.footprint import build_obstacle_index, footprint_collides, span_table
-from marstta.planners.heuristics import cost_to_go, octile
-from marstta.planners.motion import build_primitives, steering_cost
+from marstta.planners.footprint import (
+    build_obstacle_index,
+    disc_cover,
+    footprint_collides,
+    span_table,
+)
+from marstta.planners.heuristics import cost_to_go, octile, turn_bound
+from marstta.planners.motion import arc_offsets, build_primitives, steering_cost
 from marstta.planners.params import PlannerParams
 
 angles = st.floats(-4.0, 4.0)
@@ -95,7 +100,8 @@ def test_footprint_check_is_conservative_and_tight(seed):
     cost[rng.random(cost.shape) < 0.002] = 1.0  # scattered single-cell rocks
     ob = build_obstacle_index(cost, res, 0.1)
     fine, coarse = span_table(0.75, 0.5, res, 360), span_table(0.75, 0.5, 0.1, 360)
-    fp = (res, 0.0, 0.0, math.hypot(0.75, 0.5), ob.next_col, ob.coarse_next,
+    fp = (res, 0.0, 0.0, math.hypot(0.75, 0.5), *disc_cover(0.75, 0.5), ob.next_col,
+          ob.coarse_next,
           ob.free_radius_m, ob.block, fine.c0, fine.c1, fine.rows_half, coarse.c0,
           coarse.c1, coarse.rows_half)
     poses = np.column_stack([rng.uniform(0, 6, 300), rng.uniform(0, 6, 300),
@@ -169,3 +175,59 @@ def test_walking_a_dubins_path_equals_dubins_pose_bit_for_bit(x0, y0, a0, x1, y1
     for s in [total * i / 17 for i in range(18)] + [l0, l0 + l1]:
         assert walk_pose(walker, w, l0, l1, l2, rho, s) == dubins_pose(
             x0, y0, a0, w, l0, l1, l2, rho, s)
+
+
+def _random_forward_path(rng, kappa_max):
+    """End pose and total heading change of a random forward path of arcs with
+    curvature within +-kappa_max, from the origin heading 0."""
+    x = y = yaw = turned = 0.0
+    for _ in range(rng.integers(1, 8)):
+        k, s = rng.uniform(-kappa_max, kappa_max), rng.uniform(0.0, 6.0)
+        if rng.random() < 0.3:
+            k = 0.0
+        dx, dy, dyaw = arc_offsets(k, np.array([s]))[0]
+        c, sn = math.cos(yaw), math.sin(yaw)
+        x, y, yaw = x + c * dx - sn * dy, y + sn * dx + c * dy, yaw + dyaw
+        turned += abs(dyaw)
+    return x, y, yaw, turned
+
+
+def test_turn_bound_is_below_the_turning_of_random_forward_paths():
+    rng = np.random.default_rng(3)
+    for _ in range(3000):
+        x, y, yaw, turned = _random_forward_path(rng, 0.4)
+        tol, tol_yaw = rng.choice([0.0, 0.25]), rng.choice([0.0, 0.26])
+        # the goal anywhere within the tolerances of the path's end
+        a, r = rng.uniform(-math.pi, math.pi), tol * math.sqrt(rng.random())
+        gx, gy = x + r * math.cos(a), y + r * math.sin(a)
+        gyaw = yaw + rng.uniform(-tol_yaw, tol_yaw)
+        for has_gyaw in (False, True):
+            bound = turn_bound(0.0, 0.0, 0.0, gx, gy, gyaw, has_gyaw, tol + 1e-12,
+                               tol_yaw + 1e-12)
+            assert bound <= turned + 1e-9, (x, y, yaw, turned, has_gyaw)
+
+
+def test_turn_bound_of_a_goal_behind_is_half_a_turn():
+    assert turn_bound(0.0, 0.0, 0.0, -10.0, 0.0, 0.0, False, 0.25, 0.0) == pytest.approx(
+        math.pi - math.asin(0.025))
+    # a goal ahead facing back: a U-turn, less the heading tolerance
+    assert turn_bound(0.0, 0.0, 0.0, 10.0, 0.0, math.pi, True, 0.25, 0.1) == pytest.approx(
+        math.pi - 0.1)
+    assert turn_bound(0.0, 0.0, 0.0, 10.0, 0.0, 0.0, True, 0.25, 0.1) == 0.0
+
+
+def test_min_turn_cost_is_the_cheapest_steering_per_radian():
+    p = PlannerParams()
+    prims = build_primitives(p)
+    turned = np.abs(prims.samples[:, -1, 2])
+    per_rad = prims.steer_cost[turned > 0] / turned[turned > 0]
+    assert per_rad.min() == pytest.approx(p.min_turn_cost_per_rad)
+    assert PlannerParams(allow_reverse=True).min_turn_cost_per_rad == 0.0
+
+
+def test_two_discs_cover_the_footprint_rectangle():
+    offset, radius = disc_cover(0.8, 0.45)
+    u, v = np.meshgrid(np.linspace(-0.8, 0.8, 81), np.linspace(-0.45, 0.45, 41))
+    inside = np.minimum(np.hypot(u - offset, v), np.hypot(u + offset, v)) <= radius + 1e-12
+    assert inside.all()
+    assert radius < math.hypot(0.8, 0.45)
