@@ -6,6 +6,7 @@ hybrid search; the heuristic is the octile distance of equation 14 (times the ch
 per-metre cost on the map, 1 on a map with a cost-0 cell). There are no
 kinematic constraints and the rover is a point: this is the baseline, not a safe plan.
 Ties in f are broken towards larger g, which keeps the search narrow on open ground.
+The open list is the monotone radix queue of :mod:`.radix` on the float32 bits of f.
 """
 
 from __future__ import annotations
@@ -20,10 +21,10 @@ from numba import njit
 from marstta.tta.grid_map import cell_to_world
 
 from .costmap import CostMap
-from .heap import heap_grow, heap_pop, heap_push
 from .heuristics import octile
 from .metrics import path_cost, path_length
 from .params import PlannerParams
+from .radix import radix_grow, radix_new, radix_pop, radix_push
 from .result import NO_PATH, OK, STATUSES, TIMEOUT, PlanResult
 
 _TIME_CHECK_EVERY = 4096
@@ -47,21 +48,25 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
     # and a cell remembers the move that reached it (an index into dr, dc; 8: none)
     g = np.full(n, np.inf, dtype=np.float32)
     move = np.full(n, 8, dtype=np.uint8)
-    keys = np.empty(1 << 16, dtype=np.float32)
-    items = np.empty(1 << 16, dtype=np.int32)
-    size = 0
+    buckets, counts = radix_new(1 << 14)
+    f32 = np.empty(1, dtype=np.float32)  # a key's float32 bits, read through a view
+    bits = f32.view(np.uint32)
     s, t = start_r * cols + start_c, goal_r * cols + goal_c
     g[s] = 0.0
     unit = res * min_per_m  # heuristic per cell of octile distance
-    size = heap_push(keys, items, size, unit * octile(goal_r - start_r, goal_c - start_c), s)
+    f32[0] = unit * octile(goal_r - start_r, goal_c - start_c)
+    last = int(bits[0])
+    radix_push(buckets, counts, last, last, s)
+    size = 1
     dr = (-1, -1, -1, 0, 0, 1, 1, 1)
     dc = (-1, 0, 1, -1, 1, -1, 0, 1)
     sq2 = math.sqrt(2.0)
     expansions, status, best, best_h = 0, NO_PATH, s, np.inf
     while size > 0:
-        _, item, size = heap_pop(keys, items, size)
-        if size + 9 > keys.shape[0]:
-            keys, items = heap_grow(keys, items)
+        item, last = radix_pop(buckets, counts, last)
+        size -= 1
+        if size + 9 > buckets.shape[1]:
+            buckets = radix_grow(buckets, counts)
         gi = float(g[item])
         if gi == -np.inf:
             continue
@@ -98,7 +103,11 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
                 g[j] = ng
                 move[j] = k
                 hn = unit * octile(goal_r - nr, goal_c - nc)
-                size = heap_push(keys, items, size, ng + hn - _TIE_BREAK * ng, j)
+                # non-negative float32 keys order as their bits; the tie-break can put
+                # a key a rounding below the last popped one: it pops next either way
+                f32[0] = ng + hn - _TIE_BREAK * ng
+                radix_push(buckets, counts, last, max(int(bits[0]), last), j)
+                size += 1
     length = 1
     k = best
     while move[k] < 8:

@@ -1,7 +1,7 @@
 """Four-ary min-heap on flat arrays, for the numba searches.
 
-A heap is ``(keys float[cap], items int[cap], size)`` (float64 / int64 from
-:func:`heap_new`; the grid A* uses float32 / int32 to halve the memory traffic). Four
+A heap is ``(keys float64[cap], items int64[cap], size)`` from :func:`heap_new` (the
+hybrid search and the Dijkstra heuristic; the grid A* uses :mod:`.radix`). Four
 children per node halve the depth of a binary heap and share a cache line, which makes
 a pop about three times cheaper than a binary heap's at the sizes the searches reach.
 :func:`heap_push` needs a free slot: callers check ``size < keys.shape[0]`` and call

@@ -32,6 +32,7 @@ from marstta.planners.footprint import (
 from marstta.planners.heuristics import cost_to_go, octile, turn_bound
 from marstta.planners.motion import arc_offsets, build_primitives, steering_cost
 from marstta.planners.params import PlannerParams
+from marstta.planners.radix import radix_grow, radix_new, radix_pop, radix_push
 
 angles = st.floats(-4.0, 4.0)
 coords = st.floats(-10.0, 10.0)
@@ -231,3 +232,27 @@ def test_two_discs_cover_the_footprint_rectangle():
     inside = np.minimum(np.hypot(u - offset, v), np.hypot(u + offset, v)) <= radius + 1e-12
     assert inside.all()
     assert radius < math.hypot(0.8, 0.45)
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_radix_queue_pops_in_key_order(seed):
+    # Dijkstra-like use: every push is at least the last key popped
+    rng = np.random.default_rng(seed)
+    buckets, counts = radix_new(16)
+    last, pending, popped = 0, [], []
+    for n in range(600):
+        if pending and rng.random() < 0.45:
+            item, last = radix_pop(buckets, counts, last)
+            assert last == min(k for k, _ in pending)
+            pending.remove((last, item))
+            popped.append((last, item))
+        else:
+            step = int(rng.choice([0, 1, rng.integers(0, 2**12), rng.integers(0, 2**31)]))
+            key = min(last + step, 2**31 - 1)
+            if len(pending) + 1 > buckets.shape[1]:
+                buckets = radix_grow(buckets, counts)
+            radix_push(buckets, counts, last, key, n)
+            pending.append((key, n))
+    keys = [k for k, _ in popped]
+    assert keys == sorted(keys)
