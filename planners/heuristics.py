@@ -15,10 +15,10 @@ of equation 14 itself does).
 :func:`turn_bound` is a true lower bound (no approximation) on the heading change of any
 forward path to the goal region; times the cheapest steering cost per radian it bounds
 the steering part of the hybrid search's g, which the two distances above leave out, so
-their sum stays as admissible as the Dijkstra term. It is not consistent on its own
-(one primitive can lower it by more than the primitive's steering cost when the goal
-bearing swings near the goal); the search does not reopen closed bins, so its guarantee
-is the one it already had: every path it returns is valid, not that it is the cheapest.
+their sum stays as admissible as the Dijkstra term. Its consistency is not proven
+(the Dijkstra term, less a coarse cell, is not exactly consistent either); the hybrid
+search does not reopen closed bins, so its guarantee is the one it already had: every
+path it returns is valid, not that it is the cheapest.
 """
 
 from __future__ import annotations
