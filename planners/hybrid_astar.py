@@ -12,10 +12,11 @@ an edge costs (equation 15)
 over the cells under the arc, where ``steer_weight * |phi|`` is equation 17 (steering
 beyond theta_ma does not exist among the primitives: its cost is infinite). The
 heuristic bounds the two parts of g apart and adds them: ``max(octile (eq. 14), grid
-Dijkstra)`` for the terrain part, and for the steering part the cheapest steering cost
-per radian (``PlannerParams.min_turn_cost_per_rad``) times a lower bound on the turning
-any forward path to the goal needs (:func:`.heuristics.turn_bound`; without it the
-search fans out over every heading near a start that faces away from the goal). Every ``analytic_every``
+Dijkstra)`` for the terrain part, and for the steering part the cheapest steering
+cost per radian (``PlannerParams.min_turn_cost_per_rad``) times a lower bound on the
+turning any forward path to the goal needs (:func:`.heuristics.turn_bound`; without it
+the search fans out over every heading near a start that faces away from the goal).
+Every ``analytic_every``
 expansions near the goal a Dubins shot is scored with these same costs and queued as a
 goal candidate: it wins only if nothing in the open list can beat it.
 """
