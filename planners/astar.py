@@ -44,7 +44,7 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
         t_start = time.perf_counter()
     rows, cols = cost.shape
     n = rows * cols
-    # g is -inf once a cell is closed: one array instead of g and a closed flag
+    # g is -inf once a cell is closed (or seen impassable): one array for g and a closed flag
     # and a cell remembers the move that reached it (an index into dr, dc; 8: none)
     g = np.full(n, np.inf, dtype=np.float32)
     move = np.full(n, 8, dtype=np.uint8)
@@ -93,13 +93,17 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
             nr, nc = r + dr[k], c + dc[k]
             if nr < 0 or nc < 0 or nr >= rows or nc >= cols:
                 continue
-            cn = cost[nr, nc]
             j = nr * cols + nc
+            gj = g[j]
+            if gj == -np.inf:  # closed: its cost need not be read
+                continue
+            cn = cost[nr, nc]
             if cn >= 1.0:
+                g[j] = -np.inf  # never open: close it so that no neighbour reads it again
                 continue
             d = res * (sq2 if dr[k] != 0 and dc[k] != 0 else 1.0)
             ng = gi + d * (1.0 + cost_weight * 0.5 * (ci + cn))
-            if ng < g[j]:
+            if ng < gj:
                 g[j] = ng
                 move[j] = k
                 hn = unit * octile(goal_r - nr, goal_c - nc)
