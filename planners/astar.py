@@ -44,15 +44,20 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
         t_start = time.perf_counter()
     rows, cols = cost.shape
     n = rows * cols
-    # g is -inf once a cell is closed (or seen impassable): one array for g and a closed flag
-    # and a cell remembers the move that reached it (an index into dr, dc; 8: none)
-    g = np.full(n, np.inf, dtype=np.float32)
+    # per cell, g and the cell's cost side by side (one cache miss reads both); g is
+    # -inf once the cell is closed (or seen impassable): no separate closed flag. A cell
+    # remembers the move that reached it (an index into dr, dc; 8: none)
+    gcost = np.empty((n, 2), dtype=np.float32)
+    flat = cost.reshape(-1)
+    for q in range(n):
+        gcost[q, 0] = np.inf
+        gcost[q, 1] = flat[q]
     move = np.full(n, 8, dtype=np.uint8)
     buckets, counts = radix_new(1 << 14)
     f32 = np.empty(1, dtype=np.float32)  # a key's float32 bits, read through a view
     bits = f32.view(np.uint32)
     s, t = start_r * cols + start_c, goal_r * cols + goal_c
-    g[s] = 0.0
+    gcost[s, 0] = 0.0
     unit = res * min_per_m  # heuristic per cell of octile distance
     f32[0] = unit * octile(goal_r - start_r, goal_c - start_c)
     last = int(bits[0])
@@ -67,10 +72,10 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
         size -= 1
         if size + 9 > buckets.shape[1]:
             buckets = radix_grow(buckets, counts)
-        gi = float(g[item])
+        gi = float(gcost[item, 0])
         if gi == -np.inf:
             continue
-        g[item] = -np.inf
+        gcost[item, 0] = -np.inf
         expansions += 1
         if item == t:
             status, best = OK, t
@@ -88,23 +93,23 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
             if now - t_start > max_time_s:
                 status = TIMEOUT
                 break
-        ci = cost[r, c]
+        ci = gcost[item, 1]
         for k in range(8):
             nr, nc = r + dr[k], c + dc[k]
             if nr < 0 or nc < 0 or nr >= rows or nc >= cols:
                 continue
             j = nr * cols + nc
-            gj = g[j]
+            gj = gcost[j, 0]
             if gj == -np.inf:  # closed: its cost need not be read
                 continue
-            cn = cost[nr, nc]
+            cn = gcost[j, 1]
             if cn >= 1.0:
-                g[j] = -np.inf  # never open: close it so that no neighbour reads it again
+                gcost[j, 0] = -np.inf  # never open: close it so that no neighbour reads it again
                 continue
             d = res * (sq2 if dr[k] != 0 and dc[k] != 0 else 1.0)
             ng = gi + d * (1.0 + cost_weight * 0.5 * (ci + cn))
             if ng < gj:
-                g[j] = ng
+                gcost[j, 0] = ng
                 move[j] = k
                 hn = unit * octile(goal_r - nr, goal_c - nc)
                 # non-negative float32 keys order as their bits; the tie-break can put
