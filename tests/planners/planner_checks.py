@@ -38,7 +38,7 @@ def footprint_cells(pose: np.ndarray, length: float, width: float, resolution: f
 def check_hybrid_path(poses, start, goal, cost, resolution, params, origin=(0.0, 0.0)):
     """Assert every property an "ok" hybrid A* path must have."""
     poses = np.asarray(poses)
-    assert poses.ndim == 2 and poses.shape[1] == 3 and poses.shape[0] >= 2
+    assert poses.ndim == 2 and poses.shape[1] == 3 and poses.shape[0] >= 1
     assert np.isfinite(poses).all()
     # starts at the start pose
     np.testing.assert_allclose(poses[0, :2], start[:2], atol=1e-9)
@@ -48,6 +48,8 @@ def check_hybrid_path(poses, start, goal, cost, resolution, params, origin=(0.0,
     if len(goal) == 3:
         assert abs(wrap(poses[-1, 2] - goal[2])) <= np.radians(params.goal_tolerance_yaw_deg) \
             + 1e-9
+    if poses.shape[0] == 1:  # the start is already within the goal tolerance
+        return
     # continuous: no jumps in position or heading
     step = np.hypot(*np.diff(poses[:, :2], axis=0).T)
     assert step.max() <= params.collision_step_m + 1e-6, step.max()

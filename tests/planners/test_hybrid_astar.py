@@ -41,6 +41,16 @@ def test_straight_corridor_gives_a_straight_path():
     assert r.cost == pytest.approx(16.5 * 0.2, rel=1e-4)
 
 
+def test_start_within_the_goal_tolerance_is_a_one_pose_path():
+    cost = open_map(10.0)
+    start, goal = (5.0, 5.0, 0.3), (5.2, 5.1)
+    r = plan(cost, start, goal, resolution=RES)
+    assert r.ok and r.expansions == 1
+    np.testing.assert_allclose(r.poses, [start])
+    assert r.length_m == 0.0
+    check_hybrid_path(r.poses, start, goal, cost, RES, P)
+
+
 def test_goal_behind_needs_a_wide_loop_not_a_kink():
     cost = open_map(30.0)
     start, goal = (15.0, 12.0, 0.0), (12.0, 12.0, np.pi)  # 3 m behind, facing back
