@@ -295,6 +295,12 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             if node >= 0 and (nclosed[node] or g + (n_samples * sample_ds * scale
                                                     + steer_edge) >= nodes[node, 3] - _EPS):
                 continue
+            # the child's own footprint next: most colliding arcs collide at their end,
+            # and then the sweep is not needed
+            ci, cj = int((py - oy) * inv_res), int((px - ox) * inv_res)
+            if (free_rad[ci // fblock, cj // fblock] <= radius
+                    and _collides(px, py, yaw + prim_samples[p, last, 2], fp)):
+                continue
             acc = 0.0
             valid = True
             for i in range(n_samples):
@@ -311,7 +317,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                     break
                 acc += 1.0 + cost_weight * c
                 # the clearance bound inline: a call passing arrays costs refcounting
-                if (prim_check[i] and free_rad[ci // fblock, cj // fblock] <= radius
+                if (prim_check[i] and i != last and free_rad[ci // fblock, cj // fblock] <= radius
                         and _collides(sx_, sy_, yaw + prim_samples[p, i, 2], fp)):
                     valid = False
                     break
