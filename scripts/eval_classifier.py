@@ -254,7 +254,8 @@ def main(argv: list[str] | None = None) -> None:
         f"--images {n_images}",
         "python scripts/train_classifier.py data/navcam --out data/runs/classifier "
         f"--steps {train.get('steps', 'N')} --batch {train.get('batch', 'B')} "
-        f"--crop {train.get('crop_px', 'C')} --threads 1  # --resume goes on",
+        f"--crop {train.get('crop_px', 'C')} --jaccard {train.get('jaccard_weight', 0.0)} "
+        f"--focus {train.get('focus_fraction', 0.0)} --threads 1  # --resume goes on",
         "cp data/runs/classifier/best.pt assets/terrain_classifier.pt",
         "cp data/runs/classifier/best.json assets/terrain_classifier.json",
         "python scripts/eval_classifier.py data/navcam --heldout tests/tta/navcam_heldout.npz",

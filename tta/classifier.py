@@ -68,11 +68,15 @@ class LearnedClassifier:
     missing or corrupt pair raises ``ValueError``. An image whose shorter side is
     ``k`` times the network's ``work_px`` (k rounded, at least 1) is area-averaged by
     ``k`` first, run, and each resulting label covers its k x k pixels, so a 512 x 512
-    Navcam frame costs one 256 x 256 pass. Classes absent from the training
-    data are never predicted. ``threads`` sets torch's intra-op threads (None: leave).
+    Navcam frame costs one 256 x 256 pass. With ``mirror`` (the default) the scores are
+    the mean of the image's and of its left-right mirror's (mirrored back), which
+    makes the labels of a mirrored image the mirrored labels and costs a second pass.
+    Classes absent from the training data are never predicted. ``threads`` sets
+    torch's intra-op threads (None: leave).
     """
 
-    def __init__(self, weights: str | Path | None = None, threads: int | None = None) -> None:
+    def __init__(self, weights: str | Path | None = None, threads: int | None = None,
+                 mirror: bool = True) -> None:
         try:
             import torch
         except ImportError as exc:
@@ -89,6 +93,7 @@ class LearnedClassifier:
         model, self.record = load_model(path)
         self.model: SegNet = fuse_batch_norm(model)
         self.config = model.config
+        self.mirror = bool(mirror)
         mask = torch.full((NUM_CLASSES, 1, 1), float("-inf"))
         mask[list(self.config.trained_classes)] = 0.0
         self._class_mask = mask
@@ -109,12 +114,15 @@ class LearnedClassifier:
         if k > 1:
             x = F.interpolate(x, size=(h // k, w // k), mode="area")
         sh, sw = x.shape[-2:]
+        if self.mirror:  # the mirror is padded like the image: its scores mirror back
+            x = torch.cat([x, x.flip(-1)])
         ph, pw = (-sh) % _STRIDE, (-sw) % _STRIDE
         if ph or pw:
             x = F.pad(x, (0, pw, 0, ph), mode="replicate")
         with torch.inference_mode():
-            y = self.model(x)[0, :, :sh, :sw] + self._class_mask
-        return y.numpy()
+            y = self.model(x)[:, :, :sh, :sw]
+            y = 0.5 * (y[0] + y[1].flip(-1)) if self.mirror else y[0]
+        return (y + self._class_mask).numpy()
 
     def __call__(self, rgb: np.ndarray) -> np.ndarray:
         """uint8 (H, W) class ids of the uint8 (H, W, 3) image ``rgb``: the arg-max at the

@@ -198,6 +198,18 @@ def test_shipped_weights_give_masks_of_the_right_shape_and_classes(shipped):
         assert set(np.unique(labels).tolist()) <= trained
 
 
+def test_mirror_averaging_makes_labels_mirror_with_the_image(shipped, heldout):
+    single = LearnedClassifier(mirror=False)
+    images = [heldout[0][0], np.ascontiguousarray(heldout[0][1][:200, :230])]  # padded too
+    for img in images:
+        flipped = np.ascontiguousarray(img[:, ::-1])
+        np.testing.assert_array_equal(shipped(flipped), shipped(img)[:, ::-1])
+        # one pass alone is not mirror-symmetric, so the test above can fail
+        assert (single(flipped) != single(img)[:, ::-1]).any()
+        s = single.scores(img) + single.scores(flipped)[:, :, ::-1]
+        np.testing.assert_allclose(shipped.scores(img), 0.5 * s, rtol=1e-4, atol=1e-4)
+
+
 def test_shipped_classifier_rejects_bad_images(shipped):
     with pytest.raises(ValueError, match="uint8"):
         shipped(np.zeros((64, 64, 3), np.float32))
