@@ -221,6 +221,10 @@ def main(argv: list[str] | None = None) -> None:
     accuracy = float((pred[known] == truth[known]).mean())
     share = conf.sum(axis=1) / max(conf.sum(), 1)
     t512 = time_inference(clf, images, args.repeats)
+    single = LearnedClassifier(weights, threads=1, mirror=False)
+    single_miou = mean_iou(confusion_matrix(truth, np.stack([single(i) for i in images])),
+                           in_test)
+    single_t512 = time_inference(single, images, args.repeats)
 
     save_confusion(conf, in_test, docs / "img" / "classifier_confusion.png")
     pics = pick_pictures(truth, N_PICTURES)
@@ -277,8 +281,9 @@ def main(argv: list[str] | None = None) -> None:
         f"{args.repeats} (target {TIME_TARGET_MS:.0f} ms: "
         f"{'met' if 1000 * t512 <= TIME_TARGET_MS else 'missed'}); the network runs at "
         f"{clf.config.work_px} px (the 512 image area-averaged 2x, each label covering "
-        f"2 x 2 pixels); "
-        f"{1000 * per_image_s:.0f} ms per 256 x 256 test image.",
+        f"2 x 2 pixels) on the image and on its mirror, their scores averaged; "
+        f"{1000 * per_image_s:.0f} ms per 256 x 256 test image. One pass without the "
+        f"mirror: mIoU {single_miou:.3f}, {1000 * single_t512:.0f} ms per 512 x 512 image.",
         f"- Training record: best validation mIoU {rec.get('val_miou', float('nan')):.3f} at "
         f"step {rec.get('step')} of {train.get('steps')} (batch {train.get('batch')}, "
         f"{train.get('crop_px')} px crops); the log of loss and validation mIoU is "
