@@ -12,11 +12,10 @@ with ignored pixels when the image is smaller; a ``focus_fraction`` of the crops
 placed over a pixel of a class drawn uniformly from the classes of the training set,
 so that rare classes are seen as often as common ones), horizontal mirror,
 brightness, contrast, saturation and per-channel gain. Every ``val_every`` steps the
-validation mIoU (eq. 18) is logged
-(``log.jsonl``: step, loss, lr, val mIoU, per-class IoU, elapsed time) and the best
-network is saved as ``best.pt`` / ``best.json``; ``state.pt`` (network, optimiser,
-step and random states) is written every ``checkpoint_every`` steps, and ``--resume``
-continues from it. One seed gives the same run.
+validation mIoU (eq. 18) is logged (``log.jsonl``: step, loss, lr, val mIoU, per-class
+IoU, elapsed time) and the best network is saved as ``best.pt`` / ``best.json``;
+``state.pt`` (network, optimiser, step and random states) is written every
+``checkpoint_every`` steps, and ``--resume`` continues from it. One seed gives the same run.
 
     python scripts/train_classifier.py [data/navcam] [--out data/runs/classifier]
         [--steps 3000] [--minutes 40] [--threads 2] [--resume]
@@ -39,6 +38,7 @@ from tqdm import tqdm
 from marstta.tta.classes import NUM_CLASSES, UNKNOWN_LABEL
 from marstta.tta.classifier import class_iou, confusion_matrix, mean_iou
 from marstta.tta.segmentation import SegNet, SegNetConfig, normalise, save_model
+from marstta.tta.validation import non_negative, unit_interval
 
 #: Largest class weight (rare classes), relative to a mean pixel weight of 1.
 MAX_CLASS_WEIGHT = 10.0
@@ -75,10 +75,8 @@ class TrainParams:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         if self.crop_px % 16:
             raise ValueError(f"crop_px must be a multiple of 16, got {self.crop_px}")
-        if not 0.0 <= self.focus_fraction <= 1.0:
-            raise ValueError(f"focus_fraction must be in [0, 1], got {self.focus_fraction}")
-        if not self.jaccard_weight >= 0.0:
-            raise ValueError(f"jaccard_weight must be >= 0, got {self.jaccard_weight}")
+        unit_interval("focus_fraction", self.focus_fraction)
+        non_negative("jaccard_weight", self.jaccard_weight)
         if not 0.0 < self.scale[0] <= self.scale[1]:
             raise ValueError(f"scale must be 0 < min <= max, got {self.scale}")
 
@@ -265,7 +263,8 @@ def train(train_set: tuple[np.ndarray, np.ndarray], val_set: tuple[np.ndarray, n
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     images, labels = train_set
-    present = tuple(int(c) for c in np.unique(labels) if c < NUM_CLASSES)
+    by_class = images_by_class(labels)
+    present = tuple(sorted(by_class))
     config = SegNetConfig(**{**asdict(p.model), "trained_classes": present})
     p = TrainParams(**{**{f: getattr(p, f) for f in p.__dataclass_fields__}, "model": config})
     torch.manual_seed(p.seed)
@@ -274,7 +273,6 @@ def train(train_set: tuple[np.ndarray, np.ndarray], val_set: tuple[np.ndarray, n
     model = SegNet(config).to(memory_format=torch.channels_last)  # faster CPU convolutions
     opt = torch.optim.AdamW(model.parameters(), lr=p.lr, weight_decay=p.weight_decay)
     weights = torch.from_numpy(class_weights(labels, p.class_weight_power))
-    by_class = images_by_class(labels)
     step, best, elapsed0 = 0, -1.0, 0.0
     state_path = out / "state.pt"
     if resume and state_path.exists():
