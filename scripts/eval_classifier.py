@@ -12,7 +12,7 @@ confusion matrix) and ``docs/img/classifier_predictions.png`` (Figure 4 analog:
 source images above, predicted masks below, ground truth last, legend);
 ``--heldout PATH`` also writes a few test images and masks for the test suite.
 
-    python scripts/eval_classifier.py [data/navcam] [--weights PATH] [--docs docs]
+    python scripts/eval_classifier.py [data/navcam] [--weights PATH] [--run RUN] [--docs docs]
 """
 
 from __future__ import annotations
@@ -241,6 +241,7 @@ def main(argv: list[str] | None = None) -> None:
     rock = iou[2]
     n_terrains, n_images = dataset_shape(Path(args.data))
     weak = weak_classes(conf, iou, in_test)
+    data, run = Path(args.data).as_posix(), Path(args.run).as_posix()
     lines = [
         "# Terrain classifier (paper section 3.2, Table 2 analog)",
         "",
@@ -254,15 +255,16 @@ def main(argv: list[str] | None = None) -> None:
         "Reproduce (data set, training, this page):",
         "",
         "```",
-        f"python scripts/make_navcam_dataset.py data/navcam --terrains {n_terrains} "
+        f"python scripts/make_navcam_dataset.py {data} --terrains {n_terrains} "
         f"--images {n_images}",
-        "python scripts/train_classifier.py data/navcam --out data/runs/classifier "
+        f"python scripts/train_classifier.py {data} --out {run} "
         f"--steps {train.get('steps', 'N')} --batch {train.get('batch', 'B')} "
         f"--crop {train.get('crop_px', 'C')} --jaccard {train.get('jaccard_weight', 0.0)} "
         f"--focus {train.get('focus_fraction', 0.0)} --threads 1  # --resume goes on",
-        "cp data/runs/classifier/best.pt assets/terrain_classifier.pt",
-        "cp data/runs/classifier/best.json assets/terrain_classifier.json",
-        "python scripts/eval_classifier.py data/navcam --heldout tests/tta/navcam_heldout.npz",
+        f"cp {run}/best.pt assets/terrain_classifier.pt",
+        f"cp {run}/best.json assets/terrain_classifier.json",
+        f"python scripts/eval_classifier.py {data} --run {run} "
+        "--heldout tests/tta/navcam_heldout.npz",
         "```",
         "",
         f"Test split: {len(images)} images of {images.shape[2]} x {images.shape[1]} pixels; "
@@ -287,7 +289,7 @@ def main(argv: list[str] | None = None) -> None:
         f"- Training record: best validation mIoU {rec.get('val_miou', float('nan')):.3f} at "
         f"step {rec.get('step')} of {train.get('steps')} (batch {train.get('batch')}, "
         f"{train.get('crop_px')} px crops); the log of loss and validation mIoU is "
-        "`data/runs/classifier/log.jsonl`.",
+        f"`{run}/log.jsonl`.",
         f"- Machine: {machine_line()}; load average {load:.2f} when this evaluation began "
         "(the CPUs were shared, times are upper bounds).",
         f"- Classes with no pixel in any split ({', '.join(absent) or 'none'}) cannot occur in "
