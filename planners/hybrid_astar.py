@@ -45,6 +45,7 @@ _TILE_BITS = 3  # the closed set pages tiles of 8 x 8 bins (all headings)
 _TILE = 1 << _TILE_BITS
 _TILE_MASK = _TILE - 1
 _TIME_CHECK_EVERY = 1024
+_SHOT_STRIDE = 16  # Dubins shots: checked poses skipped by the first collision pass
 _EPS = 1e-9
 
 
@@ -146,6 +147,13 @@ def score_shot(x: float, y: float, yaw: float, steer_parent: float, gx: float, g
     n = max(1, int(math.ceil(total / sample_ds)))
     ds = total / n
     walker = dubins_walker(x, y, yaw, w, l0, l1, l2, rho)
+    # every _SHOT_STRIDE-th checked pose first: a shot that collides mostly does so over
+    # several checks, and then the poses between them need not be walked
+    stride = check_every * _SHOT_STRIDE
+    for i in range(stride, n, stride):
+        px, py, pyaw = walk_pose(walker, w, l0, l1, l2, rho, total * i / n)
+        if _cell_cost(px, py, cost, res, ox, oy) >= 1.0 or _collides(px, py, pyaw, fp):
+            return False, 0.0, -1, 0.0, 0.0, 0.0
     for i in range(1, n + 1):
         px, py, pyaw = walk_pose(walker, w, l0, l1, l2, rho, total * i / n)
         c = _cell_cost(px, py, cost, res, ox, oy)
@@ -154,7 +162,8 @@ def score_shot(x: float, y: float, yaw: float, steer_parent: float, gx: float, g
         acc += ds * (1.0 + cost_weight * c)
         if acc > budget:
             return False, 0.0, -1, 0.0, 0.0, 0.0
-        if (i % check_every == 0 or i == n) and _collides(px, py, pyaw, fp):
+        if ((i == n or (i % check_every == 0 and i % stride != 0))
+                and _collides(px, py, pyaw, fp)):
             return False, 0.0, -1, 0.0, 0.0, 0.0
     return True, acc, w, l0, l1, l2
 
