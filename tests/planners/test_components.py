@@ -18,6 +18,7 @@ from marstta.planners.dubins import (
     _mod2pi,
     dubins_path,
     dubins_pose,
+    dubins_samples,
     dubins_shortest,
     dubins_walker,
     dubins_word,
@@ -30,6 +31,7 @@ from marstta.planners.footprint import (
     span_table,
 )
 from marstta.planners.heuristics import cost_to_go, octile, turn_bound
+from marstta.planners.hybrid_astar import score_shot
 from marstta.planners.motion import arc_offsets, build_primitives, steering_cost
 from marstta.planners.params import PlannerParams
 from marstta.planners.radix import radix_grow, radix_new, radix_pop, radix_push
@@ -92,6 +94,15 @@ def brute_collides(cost, pose, length, width, res):
     return bool((cost[rr, cc] >= 1).any())
 
 
+def footprint_args(cost, res):
+    """The map arguments of ``footprint_collides`` for the 1.5 m x 1.0 m rover, origin 0."""
+    ob = build_obstacle_index(cost, res, 0.1)
+    fine, coarse = span_table(0.75, 0.5, res, 360), span_table(0.75, 0.5, 0.1, 360)
+    return (res, 0.0, 0.0, math.hypot(0.75, 0.5), *disc_cover(0.75, 0.5), ob.next_col,
+            ob.coarse_next, ob.free_radius_m, ob.block, fine.c0, fine.c1, fine.rows_half,
+            coarse.c0, coarse.c1, coarse.rows_half)
+
+
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_footprint_check_is_conservative_and_tight(seed):
@@ -99,12 +110,7 @@ def test_footprint_check_is_conservative_and_tight(seed):
     res = 0.05
     cost = np.zeros((120, 120), dtype=np.float32)
     cost[rng.random(cost.shape) < 0.002] = 1.0  # scattered single-cell rocks
-    ob = build_obstacle_index(cost, res, 0.1)
-    fine, coarse = span_table(0.75, 0.5, res, 360), span_table(0.75, 0.5, 0.1, 360)
-    fp = (res, 0.0, 0.0, math.hypot(0.75, 0.5), *disc_cover(0.75, 0.5), ob.next_col,
-          ob.coarse_next,
-          ob.free_radius_m, ob.block, fine.c0, fine.c1, fine.rows_half, coarse.c0,
-          coarse.c1, coarse.rows_half)
+    fp = footprint_args(cost, res)
     poses = np.column_stack([rng.uniform(0, 6, 300), rng.uniform(0, 6, 300),
                              rng.uniform(-4, 4, 300)])
     for pose in poses:
@@ -256,3 +262,43 @@ def test_radix_queue_pops_in_key_order(seed):
             pending.append((key, n))
     keys = [k for k, _ in popped]
     assert keys == sorted(keys)
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_dubins_shot_score_is_its_cost_over_every_sample(seed):
+    # score_shot checks some poses out of order: its verdict and cost must be those of
+    # checking every sample in order
+    rng = np.random.default_rng(seed)
+    res, rho, max_steer, step, ds, every = 0.05, 1.5, 0.3, 0.2, 0.05, 3
+    cost = (0.5 * rng.random((200, 200))).astype(np.float32)
+    cost[rng.random(cost.shape) < 0.0002] = 1.0
+    fp = footprint_args(cost, res)
+    verdicts = set()
+    for _ in range(60):
+        x, y, gx, gy = rng.uniform(1.0, 9.0, 4)
+        yaw, gyaw = rng.uniform(-math.pi, math.pi, 2)
+        ok, c, w, l0, l1, l2 = score_shot(x, y, yaw, 0.1, gx, gy, gyaw, rho, max_steer, step,
+                                          ds, every, cost, res, 0.0, 0.0, fp, 1.0, 0.5, 0.2,
+                                          np.inf)
+        w, l0, l1, l2 = dubins_shortest(x, y, yaw, gx, gy, gyaw, rho)
+        n = max(1, math.ceil((l0 + l1 + l2) / ds))
+        poses = dubins_samples(x, y, yaw, w, l0, l1, l2, rho, n)[1:]
+        cells = cost[(poses[:, 1] / res).astype(int).clip(0, 199),
+                     (poses[:, 0] / res).astype(int).clip(0, 199)]
+        inside = (poses[:, :2] >= 0).all(axis=1) & (poses[:, :2] < 10.0).all(axis=1)
+        checked = [i for i in range(1, n + 1) if i % every == 0 or i == n]
+        expect_ok = bool(inside.all() and (cells < 1.0).all()
+                         and not any(footprint_collides(*poses[i - 1], *fp) for i in checked))
+        assert ok == expect_ok
+        verdicts.add(ok)
+        if ok:
+            prev, steer = 0.1, 0.0
+            for kind, seg in zip(WORDS[w], (l0, l1, l2), strict=True):
+                if seg > 0.0:
+                    phi = kind * max_steer
+                    steer += 0.5 * abs(phi) * seg / step + 0.2 * abs(phi - prev)
+                    prev = phi
+            terrain = (l0 + l1 + l2) / n * (n + cells.sum(dtype=np.float64))
+            assert c == pytest.approx(steer + terrain, rel=1e-12)
+    assert verdicts == {True, False}  # both kinds of shot were drawn
