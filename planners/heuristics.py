@@ -118,19 +118,19 @@ def _dijkstra(per_m: np.ndarray, blocked: np.ndarray, goal_r: int, goal_c: int,
             if not blocked[r, c]:
                 w[(r + 1) * width + c + 1] = per_m[r, c]
     dist = np.full(w.shape[0], np.inf)
-    keys, items = heap_new(4 * (rows + cols))
+    heap = heap_new(4 * (rows + cols))
     offsets = np.array([-width - 1, -width, -width + 1, -1, 1, width - 1, width, width + 1])
     diag = math.sqrt(2.0)
     half_step = 0.5 * cell_m * np.array([diag, 1.0, diag, 1.0, 1.0, diag, 1.0, diag])
     goal = (goal_r + 1) * width + goal_c + 1
     dist[goal] = 0.0
-    size = heap_push(keys, items, 0, 0.0, goal)
+    size = heap_push(heap, 0, 0.0, goal)
     while size > 0:
-        d, item, size = heap_pop(keys, items, size)
+        d, item, size = heap_pop(heap, size)
         if d > dist[item]:  # stale entry (lazy deletion)
             continue
-        if size + 9 > keys.shape[0]:
-            keys, items = heap_grow(keys, items)
+        if size + 9 > heap.shape[0]:
+            heap = heap_grow(heap)
         here = w[item] if w[item] < np.inf else 1.0  # the goal cell may be blocked
         for k in range(8):
             j = item + offsets[k]
@@ -139,7 +139,7 @@ def _dijkstra(per_m: np.ndarray, blocked: np.ndarray, goal_r: int, goal_c: int,
             nd = d + half_step[k] * (here + w[j])
             if nd < dist[j]:
                 dist[j] = nd
-                size = heap_push(keys, items, size, nd, j)
+                size = heap_push(heap, size, nd, j)
     return dist.reshape(rows + 2, width)[1:-1, 1:-1].copy()
 
 

@@ -211,7 +211,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     pages = np.full(tiles_x * ((bins_y + _TILE - 1) >> _TILE_BITS), -1, dtype=np.int32)
     pool = np.full(16 * _TILE * _TILE * n_headings, -1, dtype=np.int32)
     n_pages = 0
-    keys, items = heap_new(cap)
+    heap = heap_new(cap)
     size = 0
     dyaw_bin = two_pi / n_headings
 
@@ -230,7 +230,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     n_pages += 1
     pool[_bin_slot(pages, bx, by, int(round((syaw % two_pi) / dyaw_bin)) % n_headings,
                    tiles_x, n_headings)] = 0
-    size = heap_push(keys, items, size, h0, 0)
+    size = heap_push(heap, size, h0, 0)
 
     best_shot = np.inf
     shot_node, shot_w = -1, -1
@@ -240,9 +240,9 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     status = NO_PATH
     end_node = -1
     while size > 0:
-        f, item, size = heap_pop(keys, items, size)
-        if size + n_prims + 2 > keys.shape[0]:
-            keys, items = heap_grow(keys, items)
+        f, item, size = heap_pop(heap, size)
+        if size + n_prims + 2 > heap.shape[0]:
+            heap = heap_grow(heap)
         if item == -1:
             if abs(f - best_shot) <= _EPS:
                 status, end_node = OK, shot_node
@@ -280,7 +280,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             if ok and g + c_shot < best_shot:
                 best_shot = g + c_shot
                 shot_node, shot_w, shot_l0, shot_l1, shot_l2 = item, w, l0, l1, l2
-                size = heap_push(keys, items, size, best_shot, -1)
+                size = heap_push(heap, size, best_shot, -1)
         c0, s0 = math.cos(yaw), math.sin(yaw)
         last = n_samples - 1
         for p in range(n_prims):
@@ -352,7 +352,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             nodes[node, 0], nodes[node, 1], nodes[node, 2] = px, py, pyaw
             nodes[node, 3], nodes[node, 4] = gc, gc + hc
             links[node, 0], links[node, 1], nclosed[node] = item, p, False
-            size = heap_push(keys, items, size, gc + hc, node)
+            size = heap_push(heap, size, gc + hc, node)
     if status == NO_PATH and np.isfinite(best_shot):
         status, end_node = OK, shot_node  # open list drained with a shot queued
     if status != OK:

@@ -30,6 +30,7 @@ from marstta.planners.footprint import (
     footprint_collides,
     span_table,
 )
+from marstta.planners.heap import heap_grow, heap_new, heap_pop, heap_push
 from marstta.planners.heuristics import cost_to_go, octile, turn_bound
 from marstta.planners.hybrid_astar import score_shot
 from marstta.planners.motion import arc_offsets, build_primitives, steering_cost
@@ -262,6 +263,25 @@ def test_radix_queue_pops_in_key_order(seed):
             pending.append((key, n))
     keys = [k for k, _ in popped]
     assert keys == sorted(keys)
+
+
+@settings(max_examples=50, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_heap_pops_in_key_order_with_its_items(seed):
+    rng = np.random.default_rng(seed)
+    heap, size, pending = heap_new(16), 0, []
+    for n in range(500):
+        if pending and rng.random() < 0.4:
+            key, item, size = heap_pop(heap, size)
+            assert key == min(k for k, _ in pending)
+            pending.remove((key, item))  # the item popped is one pushed with that key
+        else:
+            key = float(rng.choice([rng.random(), 0.5]))  # duplicate keys too
+            if size == heap.shape[0]:
+                heap = heap_grow(heap)
+            size = heap_push(heap, size, key, n - 1)  # items from -1 up
+            pending.append((key, n - 1))
+    assert size == len(pending)
 
 
 @settings(max_examples=10, deadline=None)
