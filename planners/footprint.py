@@ -48,7 +48,7 @@ class ObstacleIndex:
 
     ``next_col`` (rows, cols + 1) int16 or int32: the first impassable column at or after
     column c in row r (``cols`` when none); ``coarse_next`` the same on the grid
-    max-pooled by ``block``.
+    max-pooled by ``block`` (a block reaching past the map counts as impassable).
     ``free_radius_m`` (coarse shape) float32: a lower bound, metres, on the distance from
     any point of a coarse cell to the nearest impassable cell or the map border.
     """
@@ -101,7 +101,13 @@ def build_obstacle_index(cost: np.ndarray, resolution: float, cell_m: float) -> 
     is the side of the coarse cells, metres."""
     block = max(1, int(round(cell_m / resolution)))
     coarse = any_impassable(cost, block)
-    # a ring of blocked cells around the map: the map border is an obstacle
+    # a last block row or column that reaches past the map holds off-map cells, which
+    # are impassable; and a ring of blocked cells around the map: the border is an obstacle
+    rows, cols = cost.shape
+    if rows % block:
+        coarse[-1, :] = 1.0
+    if cols % block:
+        coarse[:, -1] = 1.0
     padded = np.pad(coarse < 1.0, 1, constant_values=False)
     dist_cells = edt(padded)[1:-1, 1:-1]
     free = ((dist_cells - math.sqrt(2.0)) * block * resolution).astype(np.float32)

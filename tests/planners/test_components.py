@@ -95,13 +95,29 @@ def brute_collides(cost, pose, length, width, res):
     return bool((cost[rr, cc] >= 1).any())
 
 
-def footprint_args(cost, res):
-    """The map arguments of ``footprint_collides`` for the 1.5 m x 1.0 m rover, origin 0."""
-    ob = build_obstacle_index(cost, res, 0.1)
-    fine, coarse = span_table(0.75, 0.5, res, 360), span_table(0.75, 0.5, 0.1, 360)
+def footprint_args(cost, res, cell_m=0.1):
+    """The map arguments of ``footprint_collides`` for the 1.5 m x 1.0 m rover, origin 0,
+    coarse cells of ``cell_m``."""
+    ob = build_obstacle_index(cost, res, cell_m)
+    fine, coarse = span_table(0.75, 0.5, res, 360), span_table(0.75, 0.5, ob.block * res, 360)
     return (res, 0.0, 0.0, math.hypot(0.75, 0.5), *disc_cover(0.75, 0.5), ob.next_col,
             ob.coarse_next, ob.free_radius_m, ob.block, fine.c0, fine.c1, fine.rows_half,
             coarse.c0, coarse.c1, coarse.rows_half)
+
+
+def test_footprint_check_sees_the_map_edge_inside_a_partial_coarse_block():
+    # 123 x 121 cells with 5-cell coarse blocks: the last block row and column reach
+    # 2 and 4 cells past the map, and a footprint poking into them leaves the map
+    res = 0.05
+    cost = np.zeros((123, 121), dtype=np.float32)
+    fp = footprint_args(cost, res, cell_m=0.25)
+    rng = np.random.default_rng(0)
+    poses = np.column_stack([rng.uniform(4.0, 6.05, 2000), rng.uniform(4.0, 6.15, 2000),
+                             rng.uniform(-4, 4, 2000)])
+    outside = [p for p in poses if brute_collides(cost, p, 1.5, 1.0, res)]
+    assert len(outside) > 100
+    for pose in outside:
+        assert footprint_collides(*pose, *fp), pose
 
 
 @settings(max_examples=20, deadline=None)
