@@ -30,7 +30,13 @@ import torch  # noqa: E402
 from benchmd import machine_line  # noqa: E402
 from train_classifier import load_split, shard_paths  # noqa: E402
 
-from marstta.tta.classes import CLASS_COLORS, CLASS_NAMES, NUM_CLASSES, UNKNOWN_LABEL  # noqa: E402
+from marstta.tta.classes import (  # noqa: E402
+    CLASS_COLORS,
+    CLASS_NAMES,
+    NUM_CLASSES,
+    UNKNOWN_LABEL,
+    TerrainClass,
+)
 from marstta.tta.classifier import (  # noqa: E402
     LearnedClassifier,
     class_iou,
@@ -155,21 +161,72 @@ def table(iou: np.ndarray, test_share: np.ndarray, occurs: np.ndarray) -> list[s
     return rows
 
 
+def pixel_fate(conf: np.ndarray, c: int) -> str:
+    """Class ``c``'s IoU in ``conf`` and where most of its pixels went (the largest
+    off-diagonal entry of its confusion row)."""
+    iou = class_iou(conf)[c]
+    row = conf[c].astype(np.float64).copy()
+    total = row.sum()
+    row[c] = -1.0
+    other = int(np.argmax(row))
+    return (f"IoU {100 * iou:.1f} %, {100 * conf[c, c] / total:.0f} % of its pixels found, "
+            f"{100 * conf[c, other] / total:.0f} % taken for {CLASS_NAMES[other]}")
+
+
 def weak_classes(conf: np.ndarray, iou: np.ndarray, classes: np.ndarray,
                  below: float = 0.5) -> list[str]:
-    """One line per class of ``classes`` under ``below`` IoU: its IoU and where most of
-    its pixels went (the largest off-diagonal entry of its confusion row)."""
+    """One line per class of ``classes`` under ``below`` IoU (:func:`pixel_fate`)."""
+    return [f"- {CLASS_NAMES[c]}: {pixel_fate(conf, c)}" for c in classes if iou[c] < below]
+
+
+def smooth_sand_images(folder: str | Path) -> np.ndarray:
+    """bool (N,) per test image (in :func:`load_split` order): whether its terrain's
+    sand has no dunes or ripples (shards without the flag have dunes)."""
+    flags = []
+    for path in shard_paths(folder, "test"):
+        with np.load(path) as z:
+            smooth = bool(z["smooth_sand"]) if "smooth_sand" in z.files else False
+            flags.append(np.full(len(z["labels"]), smooth))
+    return np.concatenate(flags)
+
+
+def sand_lines(truth: np.ndarray, pred: np.ndarray, smooth: np.ndarray) -> list[str]:
+    """How sand fares on the test terrains with smooth sand and on those with dunes."""
     lines = []
-    for c in classes:
-        if iou[c] >= below:
+    for name, images in (("smooth sand (no dunes or ripples)", smooth),
+                         ("dunes and ripples", ~smooth)):
+        conf = confusion_matrix(truth[images], pred[images])
+        if conf[TerrainClass.SAND].sum() == 0:
+            lines.append(f"- Sand on test terrains with {name}: none in the test split.")
             continue
-        row = conf[c].astype(np.float64).copy()
-        total = row.sum()
-        row[c] = -1.0
-        other = int(np.argmax(row))
-        lines.append(f"- {CLASS_NAMES[c]}: IoU {100 * iou[c]:.1f} %, "
-                     f"{100 * conf[c, c] / total:.0f} % of its pixels found, "
-                     f"{100 * conf[c, other] / total:.0f} % taken for {CLASS_NAMES[other]}")
+        lines.append(f"- Sand on the test terrains with {name} ({int(images.sum())} images): "
+                     f"{pixel_fate(conf, TerrainClass.SAND)}.")
+    return lines
+
+
+def reproduce_commands(record: dict, run: str, data_fallback: dict) -> list[str]:
+    """Shell lines that rebuild the network of ``record`` (training run folder ``run``):
+    its data set and training, after those of the network it was fine-tuned from;
+    ``data_fallback`` stands for a record without data set settings."""
+    train = record.get("train", {})
+    init = train.get("init")
+    lines = reproduce_commands(record.get("init_record", {}), Path(init).parent.as_posix(),
+                               {"folder": "DATA", "terrains": "N", "images": "N"}) \
+        if init else []
+    data = record.get("data") or data_fallback
+    folder = data.get("folder", "DATA")
+    extra = "".join(f" --{flag} {data[key]}" for key, flag, default in (
+        ("size", "size", 256), ("terrain_size_m", "terrain-size", 24.0),
+        ("seed", "seed", 60_000), ("smooth_sand", "smooth-sand", None))
+        if key in data and data[key] != default)
+    lines.append(f"python scripts/make_navcam_dataset.py {folder} --terrains "
+                 f"{data.get('terrains', 'N')} --images {data.get('images', 'N')}{extra}")
+    lines.append(f"python scripts/train_classifier.py {folder} --out {run} "
+                 f"--steps {train.get('steps', 'N')} --batch {train.get('batch', 'B')} "
+                 f"--crop {train.get('crop_px', 'C')} --lr {train.get('lr', 'LR')} "
+                 f"--jaccard {train.get('jaccard_weight', 0.0)} "
+                 f"--focus {train.get('focus_fraction', 0.0)}"
+                 + (f" --init {init}" if init else "") + " --threads 1  # --resume goes on")
     return lines
 
 
@@ -255,12 +312,8 @@ def main(argv: list[str] | None = None) -> None:
         "Reproduce (data set, training, this page):",
         "",
         "```",
-        f"python scripts/make_navcam_dataset.py {data} --terrains {n_terrains} "
-        f"--images {n_images}",
-        f"python scripts/train_classifier.py {data} --out {run} "
-        f"--steps {train.get('steps', 'N')} --batch {train.get('batch', 'B')} "
-        f"--crop {train.get('crop_px', 'C')} --jaccard {train.get('jaccard_weight', 0.0)} "
-        f"--focus {train.get('focus_fraction', 0.0)} --threads 1  # --resume goes on",
+        *reproduce_commands(rec, run, {"folder": data, "terrains": n_terrains,
+                                       "images": n_images}),
         f"cp {run}/best.pt assets/terrain_classifier.pt",
         f"cp {run}/best.json assets/terrain_classifier.json",
         f"python scripts/eval_classifier.py {data} --run {run} "
@@ -286,10 +339,15 @@ def main(argv: list[str] | None = None) -> None:
         f"2 x 2 pixels) on the image and on its mirror, their scores averaged; "
         f"{1000 * per_image_s:.0f} ms per 256 x 256 test image. One pass without the "
         f"mirror: mIoU {single_miou:.3f}, {1000 * single_t512:.0f} ms per 512 x 512 image.",
+        *sand_lines(truth, pred, smooth_sand_images(args.data)),
         f"- Training record: best validation mIoU {rec.get('val_miou', float('nan')):.3f} at "
         f"step {rec.get('step')} of {train.get('steps')} (batch {train.get('batch')}, "
         f"{train.get('crop_px')} px crops); the log of loss and validation mIoU is "
-        f"`{run}/log.jsonl`.",
+        f"`{run}/log.jsonl`."
+        + (f" It was fine-tuned from `{train['init']}` (best validation mIoU "
+           f"{rec.get('init_record', {}).get('val_miou', float('nan')):.3f} at step "
+           f"{rec.get('init_record', {}).get('step')} on its own data set)."
+           if train.get("init") else ""),
         f"- Machine: {machine_line()}; load average {load:.2f} when this evaluation began "
         "(the CPUs were shared, times are upper bounds).",
         f"- Classes with no pixel in any split ({', '.join(absent) or 'none'}) cannot occur in "
@@ -313,7 +371,8 @@ def main(argv: list[str] | None = None) -> None:
     out = docs / "classifier.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines[20:20 + NUM_CLASSES + 6]))
+    first = next(i for i, line in enumerate(lines) if line.startswith("| class"))
+    print("\n".join(lines[first:first + NUM_CLASSES + 8]))
     print(f"wrote {out}")
 
 

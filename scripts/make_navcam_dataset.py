@@ -1,7 +1,9 @@
 """Render the Navcam segmentation data set: left images with per-pixel class masks.
 
 For each of ``--terrains`` seeded procedural terrains (difficulty presets in turn,
-with denser rare features: ridges, wheel traces, sampling holes) the script draws one
+with denser rare features: ridges, wheel traces, sampling holes; a ``--smooth-sand``
+share of them lays its sand as flat sheets without dunes or ripples, so that colour and
+grain, not the ripple streaks, must tell sand from bedrock) the script draws one
 sun (azimuth, elevation, brightness; the texture's baked relief shading uses the same
 sun), then ``--images`` rover poses, half of them aimed at a cell of a class drawn
 uniformly among the terrain classes present (so rare classes are seen), the rest
@@ -15,15 +17,18 @@ Terrains are split by seed: terrain ``i`` goes to ``test`` when ``i % 10 == 0``,
 compressed shard per terrain, ``<split>_<seed>.npz`` with ``images`` uint8
 (N, H, W, 3), ``labels`` uint8 (N, H, W) and the draws (``poses`` (N, 6) x, y, z,
 yaw, pitch, roll; ``haze_m``, ``exposure`` (N,); ``sun`` (3,) azimuth_deg,
-elevation_deg, diffuse). Existing shards are kept, so an interrupted run resumes.
+elevation_deg, diffuse; ``smooth_sand`` bool). Existing shards are kept, so an
+interrupted run resumes; ``dataset.json`` records the settings, and a run with other
+settings than the folder's (the number of terrains aside) is refused.
 
     python scripts/make_navcam_dataset.py [data/navcam] [--terrains 80] [--images 25]
-                                          [--workers 2]
+                                          [--smooth-sand 0.3] [--workers 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import multiprocessing as mp
 import time
@@ -57,7 +62,9 @@ class DatasetParams:
 
     Terrains: ``terrain_size_m`` side, ``resolutions_m`` (terrain cell, texel) pairs
     chosen in turn (the env's 5 cm / 2 cm and the figures' 2 cm / 1 cm), rare-feature
-    densities per 1000 m**2. Poses: ``edge_margin_m`` keep-out from the map edge,
+    densities per 1000 m**2, ``smooth_sand_fraction`` share of terrains whose sand
+    has no dunes or ripples (drawn from a stream of its own, so the other draws of a
+    terrain do not depend on it). Poses: ``edge_margin_m`` keep-out from the map edge,
     ``targeted_fraction`` of poses aimed at a class at ``target_distance_m`` with
     ``yaw_jitter_deg``, ``tilt_deg`` largest pitch and roll. Appearance: sun
     ``sun_elevation_deg`` (azimuth uniform), ``sun_diffuse`` light gain,
@@ -72,6 +79,7 @@ class DatasetParams:
     ridge_density: tuple[float, float] = (0.0, 3.0)
     trace_density: tuple[float, float] = (1.0, 4.0)
     hole_density: tuple[float, float] = (10.0, 40.0)
+    smooth_sand_fraction: float = 0.3
     edge_margin_m: float = 3.0
     targeted_fraction: float = 0.5
     target_distance_m: tuple[float, float] = (1.5, 6.0)
@@ -91,6 +99,7 @@ class DatasetParams:
         positive("terrain_size_m", self.terrain_size_m)
         positive("edge_margin_m", self.edge_margin_m)
         unit_interval("targeted_fraction", self.targeted_fraction)
+        unit_interval("smooth_sand_fraction", self.smooth_sand_fraction)
         if 2.0 * self.edge_margin_m >= self.terrain_size_m:
             raise ValueError("edge_margin_m leaves no room for the rover on the terrain")
         for name in ("ridge_density", "trace_density", "hole_density", "target_distance_m",
@@ -116,15 +125,23 @@ def _uniform(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:
     return float(rng.uniform(*lo_hi))
 
 
+def has_smooth_sand(seed: int, p: DatasetParams) -> bool:
+    """Whether terrain ``seed`` lays its sand without dunes or ripples (own stream)."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5A5D]))
+    return bool(rng.random() < p.smooth_sand_fraction)
+
+
 def make_terrain(index: int, seed: int, p: DatasetParams,
                  rng: np.random.Generator) -> tuple[Terrain, float]:
     """Terrain ``index`` (seed ``seed``) and its texel size (m)."""
     res, texel = p.resolutions_m[index % len(p.resolutions_m)]
+    flat_sand = {"dune_amplitude_m": 0.0, "ripple_amplitude_m": 0.0} \
+        if has_smooth_sand(seed, p) else {}
     terrain = generate_terrain(seed, p.terrain_size_m, res,
                                DIFFICULTIES[index % len(DIFFICULTIES)],
                                ridge_density=_uniform(rng, p.ridge_density),
                                trace_density=_uniform(rng, p.trace_density),
-                               hole_density=_uniform(rng, p.hole_density))
+                               hole_density=_uniform(rng, p.hole_density), **flat_sand)
     return terrain, texel
 
 
@@ -208,7 +225,8 @@ def render_terrain(index: int, seed: int, p: DatasetParams, n_images: int) -> di
             poses[k] = (x, y, z, yaw, pitch, roll)
     return {"images": images, "labels": labels, "poses": poses, "haze_m": haze,
             "exposure": exposure, "sun": np.array([azimuth, elevation, diffuse]),
-            "seed": np.array(seed), "resolution_m": np.array(terrain.resolution)}
+            "seed": np.array(seed), "resolution_m": np.array(terrain.resolution),
+            "smooth_sand": np.array(has_smooth_sand(seed, p))}
 
 
 def write_shard(job: tuple[int, int, Path, DatasetParams, int]) -> Path:
@@ -222,6 +240,21 @@ def write_shard(job: tuple[int, int, Path, DatasetParams, int]) -> Path:
     return path
 
 
+def record_settings(out: Path, settings: dict) -> None:
+    """Write ``out/dataset.json``; SystemExit when the folder was made with other
+    settings (the number of terrains may grow)."""
+    path = out / "dataset.json"
+    if path.is_file():
+        old = json.loads(path.read_text())
+        differ = sorted(k for k in settings.keys() | old.keys()
+                        if k != "terrains" and old.get(k) != settings.get(k))
+        if differ:
+            raise SystemExit(f"{out} was made with other settings ({', '.join(differ)}: "
+                             f"{[old.get(k) for k in differ]}); use a new folder")
+        settings = {**settings, "terrains": max(settings["terrains"], old["terrains"])}
+    path.write_text(json.dumps(settings, indent=1) + "\n")
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("out", nargs="?", default="data/navcam", help="output folder")
@@ -231,13 +264,19 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--terrain-size", type=float, default=DatasetParams.terrain_size_m,
                     help="terrain side (m)")
     ap.add_argument("--seed", type=int, default=60_000, help="seed of terrain 0")
+    ap.add_argument("--smooth-sand", type=float, default=DatasetParams.smooth_sand_fraction,
+                    help="share of terrains whose sand has no dunes or ripples")
     ap.add_argument("--workers", type=int, default=1, help="terrains rendered at once")
     args = ap.parse_args(argv)
     if args.terrains < 1 or args.images < 1 or args.workers < 1:
         raise SystemExit("--terrains, --images and --workers must be >= 1")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    p = DatasetParams(image_px=args.size, terrain_size_m=args.terrain_size)
+    p = DatasetParams(image_px=args.size, terrain_size_m=args.terrain_size,
+                      smooth_sand_fraction=args.smooth_sand)
+    record_settings(out, {"terrains": args.terrains, "images": args.images, "size": args.size,
+                          "terrain_size_m": args.terrain_size, "seed": args.seed,
+                          "smooth_sand": args.smooth_sand})
     start = time.perf_counter()
     jobs = ((i, args.seed + i, out / f"{split_of(i)}_{args.seed + i}.npz", p, args.images)
             for i in range(args.terrains))

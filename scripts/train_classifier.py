@@ -15,10 +15,14 @@ brightness, contrast, saturation and per-channel gain. Every ``val_every`` steps
 validation mIoU (eq. 18) is logged (``log.jsonl``: step, loss, lr, val mIoU, per-class
 IoU, elapsed time) and the best network is saved as ``best.pt`` / ``best.json``;
 ``state.pt`` (network, optimiser, step and random states) is written every
-``checkpoint_every`` steps, and ``--resume`` continues from it. One seed gives the same run.
+``checkpoint_every`` steps, and ``--resume`` continues from it. ``--init WEIGHTS``
+fine-tunes a saved network (same architecture and classes) with a fresh optimiser and
+schedule; ``best.json`` then holds the record of the network it started from, and the
+data set's ``dataset.json`` settings, so the chain of runs can be rebuilt. One seed
+gives the same run.
 
     python scripts/train_classifier.py [data/navcam] [--out data/runs/classifier]
-        [--steps 3000] [--minutes 40] [--threads 2] [--resume]
+        [--steps 3000] [--minutes 40] [--threads 2] [--resume] [--init WEIGHTS]
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from tqdm import tqdm
 
 from marstta.tta.classes import NUM_CLASSES, UNKNOWN_LABEL
 from marstta.tta.classifier import class_iou, confusion_matrix, mean_iou
-from marstta.tta.segmentation import SegNet, SegNetConfig, normalise, save_model
+from marstta.tta.segmentation import SegNet, SegNetConfig, load_model, normalise, save_model
 from marstta.tta.validation import non_negative, unit_interval
 
 #: Largest class weight (rare classes), relative to a mean pixel weight of 1.
@@ -66,6 +70,7 @@ class TrainParams:
     val_every: int = 250
     checkpoint_every: int = 100
     seed: int = 0
+    init: str | None = None  #: weights (.pt beside its .json) to start from
     model: SegNetConfig = field(default_factory=SegNetConfig)
 
     def __post_init__(self) -> None:
@@ -86,6 +91,25 @@ def shard_paths(folder: str | Path, split: str = "*") -> list[Path]:
     split), leaving out the temporary files of a shard being written."""
     paths = sorted(Path(folder).glob(f"{split}_*.npz"))
     return [p for p in paths if not p.name.endswith(".tmp.npz")]
+
+
+def dataset_settings(folder: str | Path) -> dict:
+    """The ``dataset.json`` settings of a data set folder and the folder itself
+    (``{"folder": ...}`` alone for a folder without one)."""
+    path = Path(folder) / "dataset.json"
+    settings = json.loads(path.read_text()) if path.is_file() else {}
+    return {"folder": Path(folder).as_posix(), **settings}
+
+
+def start_network(model: SegNet, weights: str | Path) -> dict:
+    """Load the tensors of ``weights`` into ``model`` and return the saved network's
+    record; ``ValueError`` when its architecture or classes differ from ``model``'s."""
+    init, record = load_model(weights)
+    if init.config != model.config:
+        raise ValueError(f"{weights} was trained with {init.config}, not {model.config}; "
+                         "fine-tuning needs the same architecture and classes")
+    model.load_state_dict(init.state_dict())
+    return record
 
 
 def load_split(folder: str | Path, split: str) -> tuple[np.ndarray, np.ndarray]:
@@ -255,11 +279,12 @@ def evaluate(model: SegNet, images: np.ndarray, labels: np.ndarray) -> tuple[flo
 def train(train_set: tuple[np.ndarray, np.ndarray], val_set: tuple[np.ndarray, np.ndarray],
           out: str | Path, p: TrainParams, resume: bool = False,
           time_limit_s: float | None = None, stop_step: int | None = None,
-          progress: bool = True) -> list[dict]:
+          progress: bool = True, data: dict | None = None) -> list[dict]:
     """Train to ``p.steps`` (or until ``time_limit_s`` seconds or step ``stop_step``,
-    to go on later with ``resume``), writing the log and checkpoints in ``out``;
-    returns the log records of this call (one per validation and at the end, each
-    with the mean training loss since the previous record)."""
+    to go on later with ``resume``), from the network ``p.init`` when one is given,
+    writing the log and checkpoints in ``out``; ``data`` (e.g. :func:`dataset_settings`)
+    goes into ``best.json``. Returns the log records of this call (one per validation
+    and at the end, each with the mean training loss since the previous record)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     images, labels = train_set
@@ -270,7 +295,9 @@ def train(train_set: tuple[np.ndarray, np.ndarray], val_set: tuple[np.ndarray, n
     torch.manual_seed(p.seed)
     torch.use_deterministic_algorithms(True, warn_only=True)
     rng = np.random.default_rng(p.seed)
-    model = SegNet(config).to(memory_format=torch.channels_last)  # faster CPU convolutions
+    model = SegNet(config)
+    init_record = start_network(model, p.init) if p.init else None
+    model = model.to(memory_format=torch.channels_last)  # faster CPU convolutions
     opt = torch.optim.AdamW(model.parameters(), lr=p.lr, weight_decay=p.weight_decay)
     weights = torch.from_numpy(class_weights(labels, p.class_weight_power))
     step, best, elapsed0 = 0, -1.0, 0.0
@@ -303,8 +330,10 @@ def train(train_set: tuple[np.ndarray, np.ndarray], val_set: tuple[np.ndarray, n
             rec["val_miou"], rec["val_iou"] = evaluate(model, *val_set)
             if rec["val_miou"] > best:
                 best = rec["val_miou"]
-                save_model(model, out / "best.pt", {"step": step, "val_miou": best,
-                                                    "train": _jsonable(asdict(p))})
+                save_model(model, out / "best.pt", {
+                    "step": step, "val_miou": best, "train": _jsonable(asdict(p)),
+                    **({"data": data} if data else {}),
+                    **({"init_record": init_record} if init_record else {})})
         losses.clear()
         records.append(rec)
         with log_path.open("a") as f:
@@ -360,15 +389,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--until", type=int, default=None, help="stop after this step")
     ap.add_argument("--resume", action="store_true")
+    ap.add_argument("--init", default=None, help="fine-tune this saved network (.pt)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     p = TrainParams(steps=args.steps, batch=args.batch, crop_px=args.crop, lr=args.lr,
-                    jaccard_weight=args.jaccard, focus_fraction=args.focus, seed=args.seed)
+                    jaccard_weight=args.jaccard, focus_fraction=args.focus, seed=args.seed,
+                    init=args.init)
     train_set, val_set = load_split(args.data, "train"), load_split(args.data, "val")
     print(f"train {len(train_set[0])} images, val {len(val_set[0])} images")
     recs = train(train_set, val_set, args.out, p, resume=args.resume,
                  time_limit_s=None if args.minutes is None else args.minutes * 60.0,
-                 stop_step=args.until)
+                 stop_step=args.until, data=dataset_settings(args.data))
     if recs:
         print(json.dumps(recs[-1]))
 

@@ -8,10 +8,12 @@ from __future__ import annotations
 import importlib
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.ndimage as ndi
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -262,6 +264,34 @@ def test_dataset_script_splits_by_terrain_and_resumes(tmp_path):
     stamps = [p.stat().st_mtime_ns for p in shards]
     make.main(args)  # existing shards are kept
     assert [p.stat().st_mtime_ns for p in shards] == stamps
+    with pytest.raises(SystemExit, match="other settings"):  # no mixing of two recipes
+        make.main([*args, "--smooth-sand", "1.0"])
+    assert [p.stat().st_mtime_ns for p in shards] == stamps
+
+
+def test_smooth_sand_terrains_differ_only_in_the_sand_surface():
+    make = _script("make_navcam_dataset")
+    rough = make.DatasetParams(smooth_sand_fraction=0.0, terrain_size_m=12.0)
+    smooth = make.DatasetParams(smooth_sand_fraction=1.0, terrain_size_m=12.0)
+    shares = np.mean([make.has_smooth_sand(s, make.DatasetParams()) for s in range(2000)])
+    assert abs(shares - make.DatasetParams().smooth_sand_fraction) < 0.04
+    seed = next(s for s in range(100) if make.has_smooth_sand(s, make.DatasetParams()))
+    a, _ = make.make_terrain(3, seed, rough, np.random.default_rng(0))  # sand_field
+    b, _ = make.make_terrain(3, seed, smooth, np.random.default_rng(0))
+    np.testing.assert_array_equal(a.labels, b.labels)
+    sand = a.labels == TerrainClass.SAND
+    assert sand.sum() > 1000
+    changed = a.height != b.height
+    near_sand_m = ndi.distance_transform_edt(~sand) * a.resolution
+    # only the sand surface changed: it covers the patches' square-dilated margin and
+    # blend zone (1.3 m from the labelled sand at the corners here), not the far ground
+    far = near_sand_m > 1.5
+    assert changed[sand].mean() > 0.9 and far.mean() > 0.2 and not changed[far].any()
+
+    def roughness(t):  # RMS of the height minus its 11-cell box mean, over the sand
+        z = t.height.astype(np.float64)
+        return float(np.sqrt(np.mean((z - ndi.uniform_filter(z, 11))[sand] ** 2)))
+    assert roughness(b) < 0.3 * roughness(a)  # no dunes, no ripples
 
 
 def _tiny_params(steps: int):
@@ -306,6 +336,57 @@ def test_resumed_training_equals_an_uninterrupted_run(tmp_path, heldout):
     assert whole["step"] == parts["step"] == 8
     for k, v in whole["model"].items():
         torch.testing.assert_close(parts["model"][k], v, rtol=0, atol=0)
+
+
+def test_fine_tuning_starts_from_the_saved_network_and_keeps_its_record(tmp_path, heldout):
+    torch.set_num_threads(1)
+    t = _trainer()
+    images, labels = heldout
+    data = (images[:2], labels[:2])
+    t.train(data, data, tmp_path / "first", _tiny_params(4), progress=False,
+            data={"folder": "a"})
+    first, first_record = load_model(tmp_path / "first" / "best.pt")
+    init = str(tmp_path / "first" / "best.pt")
+    p = replace(_tiny_params(4), init=init, seed=5)
+    t.train(data, data, tmp_path / "zero", p, stop_step=0, progress=False)
+    start = torch.load(tmp_path / "zero" / "state.pt", weights_only=True)["model"]
+    for k, v in first.state_dict().items():  # no step taken: the saved network itself
+        torch.testing.assert_close(start[k], v, rtol=0, atol=0)
+    t.train(data, data, tmp_path / "second", p, progress=False, data={"folder": "b"})
+    _, record = load_model(tmp_path / "second" / "best.pt")
+    assert record["train"]["init"] == init and record["data"] == {"folder": "b"}
+    assert record["init_record"] == first_record and first_record["data"] == {"folder": "a"}
+    other = replace(p, model=SegNetConfig(channels=(4, 8, 8, 16), dilations=(2,)))
+    with pytest.raises(ValueError, match="same architecture"):
+        t.train(data, data, tmp_path / "third", other, progress=False)
+
+
+def test_evaluation_writes_the_whole_chain_of_runs_to_reproduce():
+    ev = _script("eval_classifier")
+    first = {"train": {"steps": 20000, "batch": 6, "crop_px": 192, "lr": 0.003,
+                       "jaccard_weight": 1.0, "focus_fraction": 0.5, "init": None},
+             "data": {"folder": "data/a", "terrains": 160, "images": 25, "size": 256,
+                      "terrain_size_m": 24.0, "seed": 60000, "smooth_sand": 0.0}}
+    second = {"train": {**first["train"], "steps": 4000, "lr": 0.001,
+                        "init": "data/runs/one/best.pt"},
+              "data": {**first["data"], "folder": "data/b", "smooth_sand": 0.3},
+              "init_record": first}
+    lines = ev.reproduce_commands(second, "data/runs/two", {"folder": "unused"})
+    assert lines == [
+        "python scripts/make_navcam_dataset.py data/a --terrains 160 --images 25 "
+        "--smooth-sand 0.0",
+        "python scripts/train_classifier.py data/a --out data/runs/one --steps 20000 "
+        "--batch 6 --crop 192 --lr 0.003 --jaccard 1.0 --focus 0.5 --threads 1"
+        "  # --resume goes on",
+        "python scripts/make_navcam_dataset.py data/b --terrains 160 --images 25 "
+        "--smooth-sand 0.3",
+        "python scripts/train_classifier.py data/b --out data/runs/two --steps 4000 "
+        "--batch 6 --crop 192 --lr 0.001 --jaccard 1.0 --focus 0.5 "
+        "--init data/runs/one/best.pt --threads 1  # --resume goes on"]
+    # a record from before data sets were recorded falls back to the given folder
+    assert ev.reproduce_commands({"train": first["train"]}, "r", {
+        "folder": "data/c", "terrains": 8, "images": 2})[0] == \
+        "python scripts/make_navcam_dataset.py data/c --terrains 8 --images 2"
 
 
 def test_augmentation_keeps_image_and_mask_aligned():
