@@ -193,14 +193,13 @@ def smooth_sand_images(folder: str | Path) -> np.ndarray:
 def sand_lines(truth: np.ndarray, pred: np.ndarray, smooth: np.ndarray) -> list[str]:
     """How sand fares on the test terrains with smooth sand and on those with dunes."""
     lines = []
-    for name, images in (("smooth sand (no dunes or ripples)", smooth),
-                         ("dunes and ripples", ~smooth)):
+    for name, images in (("no dunes or ripples", smooth), ("dunes and ripples", ~smooth)):
         conf = confusion_matrix(truth[images], pred[images])
         if conf[TerrainClass.SAND].sum() == 0:
-            lines.append(f"- Sand on test terrains with {name}: none in the test split.")
+            lines.append(f"- Sand with {name}: none in the test split.")
             continue
-        lines.append(f"- Sand on the test terrains with {name} ({int(images.sum())} images): "
-                     f"{pixel_fate(conf, TerrainClass.SAND)}.")
+        lines.append(f"- Sand with {name} ({int(images.sum())} test images of such "
+                     f"terrains): {pixel_fate(conf, TerrainClass.SAND)}.")
     return lines
 
 
@@ -320,6 +319,11 @@ def main(argv: list[str] | None = None) -> None:
         "--heldout tests/tta/navcam_heldout.npz",
         "```",
         "",
+        *(["The network was fine-tuned from the one of the first training run, so both data",
+           "sets are built. A data set's shards without smooth sand are the same arrays",
+           "whatever the `--smooth-sand` share, because that draw has its own random stream.",
+           "So those shards of the first set can be linked into the second instead of",
+           "rendered twice.", ""] if train.get("init") else []),
         f"Test split: {len(images)} images of {images.shape[2]} x {images.shape[1]} pixels; "
         f"IoU by eq. 18, `TP / (TP + FP + FN)` over all test pixels, 255 (no label) ignored.",
         f"mIoU is the mean over the C = {len(in_test)} classes present in the test masks.",
