@@ -16,7 +16,9 @@ a random start heading, until ``--queries`` of them are solvable by hybrid A* (o
 
 Times are wall clock (the issue's targets) and, beside them, this thread's CPU time,
 which other jobs on a shared machine inflate far less; the load average is printed
-with each map.
+with each map, and the machine-speed probe of ``benchmd.speed_probe_ms`` at the start
+and the end (on a shared virtual machine the same code's CPU time has changed by a
+factor of two between hours).
 
 Writes the "planners" section of docs/benchmarks.md, and for the map with the most
 solvable queries the Table 4 analog into docs/planning.md and the picture
@@ -39,7 +41,7 @@ from pathlib import Path
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
-from benchmd import machine_line, write_section  # noqa: E402
+from benchmd import machine_line, speed_probe_ms, write_section  # noqa: E402
 from scipy import ndimage  # noqa: E402
 
 from marstta.envs import generate_terrain  # noqa: E402
@@ -205,6 +207,7 @@ def main() -> None:
         return
 
     machine = machine_line()
+    probe_start = speed_probe_ms()
     jit_cold, jit_warm = jit_times()
     p = PlannerParams()
     lines = [
@@ -235,6 +238,9 @@ def main() -> None:
         if table4 and (best is None or len(table4) > len(best[1])):
             best = (difficulty, table4, figure_paths)  # the map with most solvable queries
     lines += [
+        "",
+        f"Machine-speed probe (`benchmd.speed_probe_ms`, lower is faster): {probe_start:.0f} ms "
+        f"at the start, {speed_probe_ms():.0f} ms at the end of this run.",
         "",
         "Cold = `clear_cache()` then `plan(cost_array, ...)`: input checks and map "
         "fingerprint, obstacle index, grid Dijkstra heuristic, search. Replan = the same "

@@ -13,7 +13,11 @@ import os
 import platform
 import re
 import subprocess
+import time
 from pathlib import Path
+
+import numpy as np
+from numba import njit
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "benchmarks.md"
 HEADER = (
@@ -36,6 +40,32 @@ def machine_line() -> str:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
             f"load average {load:.2f} at start")
+
+
+@njit(cache=True)
+def _probe_kernel(a: np.ndarray, steps: int) -> float:
+    """``steps`` dependent pseudo-random reads of ``a`` (an LCG picks each index from
+    the last value read), the access pattern of a graph search over a big map."""
+    mask = a.shape[0] - 1
+    i, acc = 1, 0.0
+    for _ in range(steps):
+        i = (i * 1103515245 + 12345 + int(acc)) & mask
+        acc = acc * 0.5 + a[i]
+    return acc
+
+
+def speed_probe_ms(repeats: int = 5) -> float:
+    """Median ms of a fixed single-thread kernel (4 M dependent reads over a 16 MB
+    float32 array), to tell how fast this machine runs now: on a shared virtual machine
+    the same code's CPU time can change between hours."""
+    a = np.random.default_rng(0).random(1 << 22).astype(np.float32)
+    _probe_kernel(a, 10)  # compile or load the cached kernel
+    times = []
+    for _ in range(repeats):
+        t = time.thread_time()
+        _probe_kernel(a, 1 << 22)
+        times.append(time.thread_time() - t)
+    return 1e3 * float(np.median(times))
 
 
 def write_section(name: str, markdown: str, doc: Path = DOC) -> Path:
