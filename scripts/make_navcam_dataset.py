@@ -245,7 +245,12 @@ def record_settings(out: Path, settings: dict) -> None:
     settings (the number of terrains may grow)."""
     path = out / "dataset.json"
     if path.is_file():
-        old = json.loads(path.read_text())
+        try:
+            old = json.loads(path.read_text())
+            old["terrains"] = int(old["terrains"])
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+            raise SystemExit(f"{path} is corrupt ({type(exc).__name__}: {exc}); remove it "
+                             "only if the shards beside it were made with these settings") from None
         differ = sorted(k for k in settings.keys() | old.keys()
                         if k != "terrains" and old.get(k) != settings.get(k))
         if differ:

@@ -97,7 +97,12 @@ def dataset_settings(folder: str | Path) -> dict:
     """The ``dataset.json`` settings of a data set folder and the folder itself
     (``{"folder": ...}`` alone for a folder without one)."""
     path = Path(folder) / "dataset.json"
-    settings = json.loads(path.read_text()) if path.is_file() else {}
+    try:
+        settings = json.loads(path.read_text()) if path.is_file() else {}
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ValueError(f"{path} is corrupt: {exc}") from None
+    if not isinstance(settings, dict):
+        raise ValueError(f"{path} does not hold a settings object")
     return {"folder": Path(folder).as_posix(), **settings}
 
 

@@ -267,6 +267,12 @@ def test_dataset_script_splits_by_terrain_and_resumes(tmp_path):
     with pytest.raises(SystemExit, match="other settings"):  # no mixing of two recipes
         make.main([*args, "--smooth-sand", "1.0"])
     assert [p.stat().st_mtime_ns for p in shards] == stamps
+    assert _trainer().dataset_settings(tmp_path)["smooth_sand"] == 0.3
+    (tmp_path / "dataset.json").write_text("{not json")
+    with pytest.raises(SystemExit, match="corrupt"):
+        make.main(args)
+    with pytest.raises(ValueError, match="corrupt"):
+        _trainer().dataset_settings(tmp_path)
 
 
 def test_smooth_sand_terrains_differ_only_in_the_sand_surface():
