@@ -28,6 +28,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from benchmd import machine_line  # noqa: E402
+from make_navcam_dataset import FIRST_SEED, DatasetParams  # noqa: E402
 from train_classifier import load_split, shard_paths  # noqa: E402
 
 from marstta.tta.classes import (  # noqa: E402
@@ -215,8 +216,9 @@ def reproduce_commands(record: dict, run: str, data_fallback: dict) -> list[str]
     data = record.get("data") or data_fallback
     folder = data.get("folder", "DATA")
     extra = "".join(f" --{flag} {data[key]}" for key, flag, default in (
-        ("size", "size", 256), ("terrain_size_m", "terrain-size", 24.0),
-        ("seed", "seed", 60_000), ("smooth_sand", "smooth-sand", None))
+        ("size", "size", DatasetParams.image_px),
+        ("terrain_size_m", "terrain-size", DatasetParams.terrain_size_m),
+        ("seed", "seed", FIRST_SEED), ("smooth_sand", "smooth-sand", None))
         if key in data and data[key] != default)
     lines.append(f"python scripts/make_navcam_dataset.py {folder} --terrains "
                  f"{data.get('terrains', 'N')} --images {data.get('images', 'N')}{extra}")

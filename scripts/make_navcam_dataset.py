@@ -54,6 +54,8 @@ TARGET_CLASSES = (TerrainClass.BEDROCK, TerrainClass.ROCK, TerrainClass.RIDGE,
                   TerrainClass.TRACE, TerrainClass.SAND, TerrainClass.HOLE)
 #: Split of terrain index i: test when i % SPLIT_PERIOD == 0, val when == 1.
 SPLIT_PERIOD = 10
+#: Default seed of terrain 0 (``--seed``).
+FIRST_SEED = 60_000
 
 
 @dataclass(frozen=True)
@@ -265,10 +267,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("out", nargs="?", default="data/navcam", help="output folder")
     ap.add_argument("--terrains", type=int, default=80)
     ap.add_argument("--images", type=int, default=25, help="images per terrain")
-    ap.add_argument("--size", type=int, default=256, help="image side (pixels)")
+    ap.add_argument("--size", type=int, default=DatasetParams.image_px,
+                    help="image side (pixels)")
     ap.add_argument("--terrain-size", type=float, default=DatasetParams.terrain_size_m,
                     help="terrain side (m)")
-    ap.add_argument("--seed", type=int, default=60_000, help="seed of terrain 0")
+    ap.add_argument("--seed", type=int, default=FIRST_SEED, help="seed of terrain 0")
     ap.add_argument("--smooth-sand", type=float, default=DatasetParams.smooth_sand_fraction,
                     help="share of terrains whose sand has no dunes or ripples")
     ap.add_argument("--workers", type=int, default=1, help="terrains rendered at once")
