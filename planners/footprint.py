@@ -9,7 +9,9 @@ the pose. A pose collides when a grid cell the rectangle touches is impassable
    is free (most poses on open ground), and so is one whose two discs covering the
    front and rear halves of the rectangle are clear;
 2. the same rectangle on the coarse max-pooled grid: clear there means clear;
-3. the rectangle on the map grid.
+3. the rectangle on the map grid, read only in the map rows of the coarse rows that
+   level 2 found blocked (an impassable cell the rectangle touches lies in a blocked
+   block the coarse rectangle touches, so no other row can hold one).
 
 Levels 2 and 3 read, for the pose's yaw bin (``footprint_yaw_bins`` of them), a
 precomputed table of the column span the rectangle covers in each row around the
@@ -176,20 +178,38 @@ def span_table(half_len_m: float, half_wid_m: float, cell_m: float, n_yaw: int) 
 
 
 @njit(cache=True, inline="always")
-def _table_hits(next_col: np.ndarray, c0: np.ndarray, c1: np.ndarray, rows_half: int,
-                k: int, ci: int, cj: int) -> bool:
-    rows, cols = next_col.shape[0], next_col.shape[1] - 1
-    for i in range(2 * rows_half + 1):
-        a, b = c0[k, i], c1[k, i]
-        if a > b:
+def _row_hits(next_col: np.ndarray, c0: np.ndarray, c1: np.ndarray, k: int, i: int,
+              r: int, cj: int) -> bool:
+    """True when row ``r`` of the span table (yaw bin k, table row i) around column cj
+    leaves the map or holds an impassable cell."""
+    a, b = c0[k, i], c1[k, i]
+    if a > b:
+        return False
+    a += cj
+    b += cj
+    if r < 0 or r >= next_col.shape[0] or a < 0 or b >= next_col.shape[1] - 1:
+        return True
+    return next_col[r, a] <= b
+
+
+@njit(cache=True, inline="always")
+def _table_hits(next_col: np.ndarray, coarse_next: np.ndarray, block: int,
+                f0: np.ndarray, f1: np.ndarray, f_half: int,
+                k0: np.ndarray, k1: np.ndarray, k_half: int, k: int, ci: int, cj: int) -> bool:
+    """The rectangle of yaw bin k centred in map cell (ci, cj) on the span tables: a
+    coarse row whose span holds a blocked block (or leaves the map) has its ``block``
+    map rows read; no other map row can hold an impassable cell the rectangle touches,
+    since both tables cover it."""
+    bi, bj = ci // block, cj // block
+    for i in range(2 * k_half + 1):
+        br = bi + i - k_half
+        if not _row_hits(coarse_next, k0, k1, k, i, br, bj):
             continue
-        r = ci + i - rows_half
-        a += cj
-        b += cj
-        if r < 0 or r >= rows or a < 0 or b >= cols:
-            return True
-        if next_col[r, a] <= b:
-            return True
+        lo = max(br * block - ci + f_half, 0)
+        hi = min((br + 1) * block - ci + f_half, 2 * f_half + 1)
+        for fi in range(lo, hi):
+            if _row_hits(next_col, f0, f1, k, fi, ci + fi - f_half, cj):
+                return True
     return False
 
 
@@ -238,6 +258,4 @@ def footprint_collides(x: float, y: float, yaw: float, resolution: float, ox: fl
         return False
     n_yaw = f0.shape[0]
     k = int(round((yaw % (2.0 * math.pi)) * n_yaw / (2.0 * math.pi))) % n_yaw
-    if not _table_hits(coarse_next, k0, k1, k_half, k, bi, bj):
-        return False
-    return _table_hits(next_col, f0, f1, f_half, k, ci, cj)
+    return _table_hits(next_col, coarse_next, block, f0, f1, f_half, k0, k1, k_half, k, ci, cj)

@@ -60,18 +60,19 @@ def _bin_slot(pages: np.ndarray, bx: int, by: int, heading: int, tiles_x: int,
     return (page * (_TILE * _TILE) + local) * n_headings + heading
 
 
-@njit(cache=True)
-def _new_page(pages: np.ndarray, pool: np.ndarray, n_pages: int, bx: int, by: int,
-              tiles_x: int, n_headings: int) -> np.ndarray:
-    """Give the tile of bin (bx, by) page ``n_pages``; returns the pool, grown when full
-    (new entries -1)."""
+@njit(cache=True, inline="always")
+def _new_page(pages: np.ndarray, n_pages: int, bx: int, by: int, tiles_x: int) -> None:
+    """Give the tile of bin (bx, by) page ``n_pages`` (the caller keeps ``pool`` large
+    enough)."""
     pages[(by >> _TILE_BITS) * tiles_x + (bx >> _TILE_BITS)] = n_pages
-    size = _TILE * _TILE * n_headings
-    if (n_pages + 1) * size > pool.shape[0]:
-        grown = np.full(2 * pool.shape[0], -1, dtype=pool.dtype)
-        grown[:pool.shape[0]] = pool
-        return grown
-    return pool
+
+
+@njit(cache=True)
+def _grow_pool(pool: np.ndarray) -> np.ndarray:
+    """A copy of the page pool with twice the entries, the new ones -1."""
+    grown = np.full(2 * pool.shape[0], -1, dtype=pool.dtype)
+    grown[:pool.shape[0]] = pool
+    return grown
 
 
 @njit(cache=True)
@@ -101,9 +102,11 @@ def _heuristic(x: float, y: float, yaw: float, goal: tuple, res: float, ox: floa
     return h
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, _nrt=False)
 def _collides(x: float, y: float, yaw: float, fp: tuple) -> bool:
-    """:func:`footprint_collides` with its map arguments bundled in ``fp``."""
+    """:func:`footprint_collides` with its map arguments bundled in ``fp``. Compiled
+    without numba's reference counting (``_nrt=False``: it allocates nothing), so that
+    a call costs no atomic increments of the seven arrays in ``fp``."""
     return footprint_collides(x, y, yaw, fp[0], fp[1], fp[2], fp[3], fp[4], fp[5], fp[6],
                               fp[7], fp[8], fp[9], fp[10], fp[11], fp[12], fp[13], fp[14],
                               fp[15])
@@ -226,7 +229,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     nclosed[0] = False
     n_nodes = 1
     bx, by = int((sx - ox) * inv_bin), int((sy - oy) * inv_bin)
-    pool = _new_page(pages, pool, n_pages, bx, by, tiles_x, n_headings)
+    _new_page(pages, n_pages, bx, by, tiles_x)
     n_pages += 1
     pool[_bin_slot(pages, bx, by, int(round((syaw % two_pi) / dyaw_bin)) % n_headings,
                    tiles_x, n_headings)] = 0
@@ -239,120 +242,134 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     expansions = 0
     status = NO_PATH
     end_node = -1
-    while size > 0:
-        f, item, size = heap_pop(heap, size)
+    page = _TILE * _TILE * n_headings
+    done = False
+    while not done:
+        # grow, between passes of the inner loop, whatever one expansion could
+        # overflow: the inner loop then reassigns no array, so numba keeps no
+        # reference counts inside it
+        if n_nodes + n_prims > nodes.shape[0]:
+            nodes, links, nclosed = _grow(nodes), _grow(links), _grow(nclosed)
         if size + n_prims + 2 > heap.shape[0]:
             heap = heap_grow(heap)
-        if item == -1:
-            if abs(f - best_shot) <= _EPS:
-                status, end_node = OK, shot_node
+        if (n_pages + n_prims) * page > pool.shape[0]:
+            pool = _grow_pool(pool)
+        done = True  # unless the inner loop stops for room
+        while size > 0:
+            if (n_nodes + n_prims > nodes.shape[0] or size + n_prims + 2 > heap.shape[0]
+                    or (n_pages + n_prims) * page > pool.shape[0]):
+                done = False
                 break
-            continue
-        if nclosed[item] or f > nodes[item, 4] + _EPS:
-            continue
-        nclosed[item] = True
-        expansions += 1
-        x, y, yaw, g = nodes[item, 0], nodes[item, 1], nodes[item, 2], nodes[item, 3]
-        dist = math.hypot(x - gx, y - gy)
-        if dist <= tol_pos and (
-                not has_gyaw or abs((yaw - gyaw + math.pi) % two_pi - math.pi) <= tol_yaw):
-            status, end_node, shot_w = OK, item, -1
-            break
-        hh = nodes[item, 4] - g
-        if hh < best_h:
-            best_h, best_node = hh, item
-        if expansions >= max_expansions:
-            status, end_node = TIMEOUT, best_node
-            break
-        if expansions % _TIME_CHECK_EVERY == 0:
-            with numba.objmode(now="float64"):
-                now = time.perf_counter()
-            if now - t_start > max_time_s:
+            f, item, size = heap_pop(heap, size)
+            if item == -1:
+                if abs(f - best_shot) <= _EPS:
+                    status, end_node = OK, shot_node
+                    break
+                continue
+            if nclosed[item] or f > nodes[item, 4] + _EPS:
+                continue
+            nclosed[item] = True
+            expansions += 1
+            x, y, yaw, g = nodes[item, 0], nodes[item, 1], nodes[item, 2], nodes[item, 3]
+            dist = math.hypot(x - gx, y - gy)
+            if dist <= tol_pos and (
+                    not has_gyaw or abs((yaw - gyaw + math.pi) % two_pi - math.pi) <= tol_yaw):
+                status, end_node, shot_w = OK, item, -1
+                break
+            hh = nodes[item, 4] - g
+            if hh < best_h:
+                best_h, best_node = hh, item
+            if expansions >= max_expansions:
                 status, end_node = TIMEOUT, best_node
                 break
-        steer_parent = prim_steer[links[item, 1]] if links[item, 1] >= 0 else 0.0
-        if dist <= analytic_max_dist and (expansions - 1) % analytic_every == 0:
-            target_yaw = gyaw if has_gyaw else math.atan2(gy - y, gx - x)
-            ok, c_shot, w, l0, l1, l2 = score_shot(
-                x, y, yaw, steer_parent, gx, gy, target_yaw, rho, max_steer, step, sample_ds,
-                check_every, cost, res, ox, oy, fp, cost_weight, steer_weight,
-                steer_change_weight, best_shot - g)
-            if ok and g + c_shot < best_shot:
-                best_shot = g + c_shot
-                shot_node, shot_w, shot_l0, shot_l1, shot_l2 = item, w, l0, l1, l2
-                size = heap_push(heap, size, best_shot, -1)
-        c0, s0 = math.cos(yaw), math.sin(yaw)
-        last = n_samples - 1
-        for p in range(n_prims):
-            # the child's bin first: a closed bin, or one whose node beats any sweep of
-            # this primitive (every sample costs at least ``sample_ds``), skips the sweep
-            dx, dy = prim_samples[p, last, 0], prim_samples[p, last, 1]
-            px = x + c0 * dx - s0 * dy
-            py = y + s0 * dx + c0 * dy
-            if px < ox or py < oy or (px - ox) * inv_res >= cols or (py - oy) * inv_res >= rows:
-                continue
-            pyaw = yaw + prim_samples[p, last, 2]
-            if pyaw < 0.0 or pyaw >= two_pi:
-                pyaw = pyaw % two_pi
-            bx, by = int((px - ox) * inv_bin), int((py - oy) * inv_bin)
-            heading = int(round(pyaw / dyaw_bin)) % n_headings
-            j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
-            node = pool[j] if j >= 0 else -1
-            scale = reverse_weight if prim_dir[p] < 0.0 else 1.0
-            steer_edge = prim_steer_cost[p] + steer_change_weight * abs(prim_steer[p]
-                                                                        - steer_parent)
-            if node >= 0 and (nclosed[node] or g + (n_samples * sample_ds * scale
-                                                    + steer_edge) >= nodes[node, 3] - _EPS):
-                continue
-            # the child's own footprint next: most colliding arcs collide at their end,
-            # and then the sweep is not needed
-            ci, cj = int((py - oy) * inv_res), int((px - ox) * inv_res)
-            if (free_rad[ci // fblock, cj // fblock] <= radius
-                    and _collides(px, py, yaw + prim_samples[p, last, 2], fp)):
-                continue
-            acc = 0.0
-            valid = True
-            for i in range(n_samples):
-                dx, dy = prim_samples[p, i, 0], prim_samples[p, i, 1]
-                sx_, sy_ = x + c0 * dx - s0 * dy, y + s0 * dx + c0 * dy
-                u, v = (sx_ - ox) * inv_res, (sy_ - oy) * inv_res
-                if u < 0.0 or v < 0.0 or u >= cols or v >= rows:
-                    valid = False
+            if expansions % _TIME_CHECK_EVERY == 0:
+                with numba.objmode(now="float64"):
+                    now = time.perf_counter()
+                if now - t_start > max_time_s:
+                    status, end_node = TIMEOUT, best_node
                     break
-                ci, cj = int(v), int(u)
-                c = cost[ci, cj]
-                if c >= 1.0:
-                    valid = False
-                    break
-                acc += 1.0 + cost_weight * c
-                # the clearance bound inline: a call passing arrays costs refcounting
-                if (prim_check[i] and i != last and free_rad[ci // fblock, cj // fblock] <= radius
-                        and _collides(sx_, sy_, yaw + prim_samples[p, i, 2], fp)):
-                    valid = False
-                    break
-            if not valid:
-                continue
-            gc = g + (acc * sample_ds * scale + steer_edge)
-            if node >= 0 and gc >= nodes[node, 3] - _EPS:
-                continue
-            hc = h_weight * _heuristic(px, py, pyaw, goal, res, ox, oy, hdist, hblock, hcell,
-                                       turn_cost)
-            if not np.isfinite(hc):
-                continue
-            if node < 0:
-                if n_nodes == nodes.shape[0]:
-                    nodes, links, nclosed = _grow(nodes), _grow(links), _grow(nclosed)
-                if j < 0:
-                    pool = _new_page(pages, pool, n_pages, bx, by, tiles_x, n_headings)
-                    n_pages += 1
-                    j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
-                node = n_nodes
-                n_nodes += 1
-                pool[j] = node
-            nodes[node, 0], nodes[node, 1], nodes[node, 2] = px, py, pyaw
-            nodes[node, 3], nodes[node, 4] = gc, gc + hc
-            links[node, 0], links[node, 1], nclosed[node] = item, p, False
-            size = heap_push(heap, size, gc + hc, node)
+            steer_parent = prim_steer[links[item, 1]] if links[item, 1] >= 0 else 0.0
+            if dist <= analytic_max_dist and (expansions - 1) % analytic_every == 0:
+                target_yaw = gyaw if has_gyaw else math.atan2(gy - y, gx - x)
+                ok, c_shot, w, l0, l1, l2 = score_shot(
+                    x, y, yaw, steer_parent, gx, gy, target_yaw, rho, max_steer, step, sample_ds,
+                    check_every, cost, res, ox, oy, fp, cost_weight, steer_weight,
+                    steer_change_weight, best_shot - g)
+                if ok and g + c_shot < best_shot:
+                    best_shot = g + c_shot
+                    shot_node, shot_w, shot_l0, shot_l1, shot_l2 = item, w, l0, l1, l2
+                    size = heap_push(heap, size, best_shot, -1)
+            c0, s0 = math.cos(yaw), math.sin(yaw)
+            last = n_samples - 1
+            for p in range(n_prims):
+                # the child's bin first: a closed bin, or one whose node beats any sweep of
+                # this primitive (every sample costs at least ``sample_ds``), skips the sweep
+                dx, dy = prim_samples[p, last, 0], prim_samples[p, last, 1]
+                px = x + c0 * dx - s0 * dy
+                py = y + s0 * dx + c0 * dy
+                if px < ox or py < oy or (px - ox) * inv_res >= cols or (py - oy) * inv_res >= rows:
+                    continue
+                pyaw = yaw + prim_samples[p, last, 2]
+                if pyaw < 0.0 or pyaw >= two_pi:
+                    pyaw = pyaw % two_pi
+                bx, by = int((px - ox) * inv_bin), int((py - oy) * inv_bin)
+                heading = int(round(pyaw / dyaw_bin)) % n_headings
+                j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
+                node = pool[j] if j >= 0 else -1
+                scale = reverse_weight if prim_dir[p] < 0.0 else 1.0
+                steer_edge = prim_steer_cost[p] + steer_change_weight * abs(prim_steer[p]
+                                                                            - steer_parent)
+                if node >= 0 and (nclosed[node] or g + (n_samples * sample_ds * scale
+                                                        + steer_edge) >= nodes[node, 3] - _EPS):
+                    continue
+                # the child's own footprint next: most colliding arcs collide at their end,
+                # and then the sweep is not needed
+                ci, cj = int((py - oy) * inv_res), int((px - ox) * inv_res)
+                if (free_rad[ci // fblock, cj // fblock] <= radius
+                        and _collides(px, py, yaw + prim_samples[p, last, 2], fp)):
+                    continue
+                acc = 0.0
+                valid = True
+                for i in range(n_samples):
+                    dx, dy = prim_samples[p, i, 0], prim_samples[p, i, 1]
+                    sx_, sy_ = x + c0 * dx - s0 * dy, y + s0 * dx + c0 * dy
+                    u, v = (sx_ - ox) * inv_res, (sy_ - oy) * inv_res
+                    if u < 0.0 or v < 0.0 or u >= cols or v >= rows:
+                        valid = False
+                        break
+                    ci, cj = int(v), int(u)
+                    c = cost[ci, cj]
+                    if c >= 1.0:
+                        valid = False
+                        break
+                    acc += 1.0 + cost_weight * c
+                    # the clearance bound inline: a call passing arrays costs refcounting
+                    if (prim_check[i] and i != last
+                            and free_rad[ci // fblock, cj // fblock] <= radius
+                            and _collides(sx_, sy_, yaw + prim_samples[p, i, 2], fp)):
+                        valid = False
+                        break
+                if not valid:
+                    continue
+                gc = g + (acc * sample_ds * scale + steer_edge)
+                if node >= 0 and gc >= nodes[node, 3] - _EPS:
+                    continue
+                hc = h_weight * _heuristic(px, py, pyaw, goal, res, ox, oy, hdist, hblock, hcell,
+                                           turn_cost)
+                if not np.isfinite(hc):
+                    continue
+                if node < 0:
+                    if j < 0:
+                        _new_page(pages, n_pages, bx, by, tiles_x)
+                        n_pages += 1
+                        j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
+                    node = n_nodes
+                    n_nodes += 1
+                    pool[j] = node
+                nodes[node, 0], nodes[node, 1], nodes[node, 2] = px, py, pyaw
+                nodes[node, 3], nodes[node, 4] = gc, gc + hc
+                links[node, 0], links[node, 1], nclosed[node] = item, p, False
+                size = heap_push(heap, size, gc + hc, node)
     if status == NO_PATH and np.isfinite(best_shot):
         status, end_node = OK, shot_node  # open list drained with a shot queued
     if status != OK:
