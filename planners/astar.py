@@ -67,56 +67,65 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
     dc = (-1, 0, 1, -1, 1, -1, 0, 1)
     sq2 = math.sqrt(2.0)
     expansions, status, best, best_h = 0, NO_PATH, s, np.inf
-    while size > 0:
-        item, last = radix_pop(buckets, counts, last)
-        size -= 1
+    done = False
+    while not done:
+        # grow between passes of the inner loop, which then reassigns no array (numba
+        # keeps no reference counts inside it)
         if size + 9 > buckets.shape[1]:
             buckets = radix_grow(buckets, counts)
-        gi = float(gcost[item, 0])
-        if gi == -np.inf:
-            continue
-        gcost[item, 0] = -np.inf
-        expansions += 1
-        if item == t:
-            status, best = OK, t
-            break
-        r, c = item // cols, item % cols
-        h = octile(goal_r - r, goal_c - c)
-        if h < best_h:
-            best_h, best = h, item
-        if expansions >= max_expansions:
-            status = TIMEOUT
-            break
-        if expansions % _TIME_CHECK_EVERY == 0:
-            with numba.objmode(now="float64"):
-                now = time.perf_counter()
-            if now - t_start > max_time_s:
+        done = True  # unless the inner loop stops for room
+        while size > 0:
+            if size + 9 > buckets.shape[1]:
+                done = False
+                break
+            item, last = radix_pop(buckets, counts, last)
+            size -= 1
+            gi = float(gcost[item, 0])
+            if gi == -np.inf:
+                continue
+            gcost[item, 0] = -np.inf
+            expansions += 1
+            if item == t:
+                status, best = OK, t
+                break
+            r, c = item // cols, item % cols
+            h = octile(goal_r - r, goal_c - c)
+            if h < best_h:
+                best_h, best = h, item
+            if expansions >= max_expansions:
                 status = TIMEOUT
                 break
-        ci = gcost[item, 1]
-        for k in range(8):
-            nr, nc = r + dr[k], c + dc[k]
-            if nr < 0 or nc < 0 or nr >= rows or nc >= cols:
-                continue
-            j = nr * cols + nc
-            gj = gcost[j, 0]
-            if gj == -np.inf:  # closed: its cost need not be read
-                continue
-            cn = gcost[j, 1]
-            if cn >= 1.0:
-                gcost[j, 0] = -np.inf  # never open: close it so that no neighbour reads it again
-                continue
-            d = res * (sq2 if dr[k] != 0 and dc[k] != 0 else 1.0)
-            ng = gi + d * (1.0 + cost_weight * 0.5 * (ci + cn))
-            if ng < gj:
-                gcost[j, 0] = ng
-                move[j] = k
-                hn = unit * octile(goal_r - nr, goal_c - nc)
-                # non-negative float32 keys order as their bits; the tie-break can put
-                # a key a rounding below the last popped one: it pops next either way
-                f32[0] = ng + hn - _TIE_BREAK * ng
-                radix_push(buckets, counts, last, max(int(bits[0]), last), j)
-                size += 1
+            if expansions % _TIME_CHECK_EVERY == 0:
+                with numba.objmode(now="float64"):
+                    now = time.perf_counter()
+                if now - t_start > max_time_s:
+                    status = TIMEOUT
+                    break
+            ci = gcost[item, 1]
+            for k in range(8):
+                nr, nc = r + dr[k], c + dc[k]
+                if nr < 0 or nc < 0 or nr >= rows or nc >= cols:
+                    continue
+                j = nr * cols + nc
+                gj = gcost[j, 0]
+                if gj == -np.inf:  # closed: its cost need not be read
+                    continue
+                cn = gcost[j, 1]
+                if cn >= 1.0:
+                    # never open: close it so that no neighbour reads it again
+                    gcost[j, 0] = -np.inf
+                    continue
+                d = res * (sq2 if dr[k] != 0 and dc[k] != 0 else 1.0)
+                ng = gi + d * (1.0 + cost_weight * 0.5 * (ci + cn))
+                if ng < gj:
+                    gcost[j, 0] = ng
+                    move[j] = k
+                    hn = unit * octile(goal_r - nr, goal_c - nc)
+                    # non-negative float32 keys order as their bits; the tie-break can put
+                    # a key a rounding below the last popped one: it pops next either way
+                    f32[0] = ng + hn - _TIE_BREAK * ng
+                    radix_push(buckets, counts, last, max(int(bits[0]), last), j)
+                    size += 1
     length = 1
     k = best
     while move[k] < 8:
