@@ -203,6 +203,8 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     rows, cols = cost.shape
     radius, free_rad, fblock = fp[3], fp[8], fp[9]
     inv_res, inv_bin = 1.0 / res, 1.0 / bin_size
+    prim_cells = prim_samples[:, :, :2] * inv_res  # sample offsets in cells
+    reach = 1.0 + step * inv_res  # cells: no sample lies farther from its parent
     two_pi = 2.0 * math.pi
     cap = 1 << 14
     nodes = np.empty((cap, 5))
@@ -301,6 +303,9 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                     size = heap_push(heap, size, best_shot, -1)
             c0, s0 = math.cos(yaw), math.sin(yaw)
             last = n_samples - 1
+            # the parent in cell units; no sample of a parent this far inland leaves the map
+            u0, v0 = (x - ox) * inv_res, (y - oy) * inv_res
+            inland = reach <= u0 < cols - reach and reach <= v0 < rows - reach
             for p in range(n_prims):
                 # the child's bin first: a closed bin, or one whose node beats any sweep of
                 # this primitive (every sample costs at least ``sample_ds``), skips the sweep
@@ -328,13 +333,12 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 if (free_rad[ci // fblock, cj // fblock] <= radius
                         and _collides(px, py, yaw + prim_samples[p, last, 2], fp)):
                     continue
-                acc = 0.0
+                acc = 0.0  # sum of the GEP costs under the samples
                 valid = True
                 for i in range(n_samples):
-                    dx, dy = prim_samples[p, i, 0], prim_samples[p, i, 1]
-                    sx_, sy_ = x + c0 * dx - s0 * dy, y + s0 * dx + c0 * dy
-                    u, v = (sx_ - ox) * inv_res, (sy_ - oy) * inv_res
-                    if u < 0.0 or v < 0.0 or u >= cols or v >= rows:
+                    u = u0 + c0 * prim_cells[p, i, 0] - s0 * prim_cells[p, i, 1]
+                    v = v0 + s0 * prim_cells[p, i, 0] + c0 * prim_cells[p, i, 1]
+                    if not inland and (u < 0.0 or v < 0.0 or u >= cols or v >= rows):
                         valid = False
                         break
                     ci, cj = int(v), int(u)
@@ -342,16 +346,18 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                     if c >= 1.0:
                         valid = False
                         break
-                    acc += 1.0 + cost_weight * c
+                    acc += c
                     # the clearance bound inline: a call passing arrays costs refcounting
                     if (prim_check[i] and i != last
-                            and free_rad[ci // fblock, cj // fblock] <= radius
-                            and _collides(sx_, sy_, yaw + prim_samples[p, i, 2], fp)):
-                        valid = False
-                        break
+                            and free_rad[ci // fblock, cj // fblock] <= radius):
+                        dx, dy = prim_samples[p, i, 0], prim_samples[p, i, 1]
+                        if _collides(x + c0 * dx - s0 * dy, y + s0 * dx + c0 * dy,
+                                     yaw + prim_samples[p, i, 2], fp):
+                            valid = False
+                            break
                 if not valid:
                     continue
-                gc = g + (acc * sample_ds * scale + steer_edge)
+                gc = g + ((n_samples + cost_weight * acc) * sample_ds * scale + steer_edge)
                 if node >= 0 and gc >= nodes[node, 3] - _EPS:
                     continue
                 hc = h_weight * _heuristic(px, py, pyaw, goal, res, ox, oy, hdist, hblock, hcell,
