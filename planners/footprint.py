@@ -257,5 +257,5 @@ def footprint_collides(x: float, y: float, yaw: float, resolution: float, ox: fl
                             block, rows, cols)):
         return False
     n_yaw = f0.shape[0]
-    k = int(round((yaw % (2.0 * math.pi)) * n_yaw / (2.0 * math.pi))) % n_yaw
+    k = int(round(yaw * (n_yaw / (2.0 * math.pi)))) % n_yaw
     return _table_hits(next_col, coarse_next, block, f0, f1, f_half, k0, k1, k_half, k, ci, cj)

@@ -43,8 +43,10 @@ def octile(dx: float, dy: float) -> float:
 
 @njit(cache=True, inline="always")
 def _angle_between(a: float, b: float) -> float:
-    """Distance on the circle between angles a and b, radians in [0, pi]."""
-    return abs((a - b + math.pi) % (2.0 * math.pi) - math.pi)
+    """Distance on the circle between angles a and b, radians in [0, pi] (a floor, not
+    the float modulo, which numba compiles to a library call)."""
+    d = a - b
+    return abs(d - 2.0 * math.pi * math.floor((d + math.pi) / (2.0 * math.pi)))
 
 
 @njit(cache=True, inline="always")
@@ -59,7 +61,7 @@ def turn_bound(x: float, y: float, yaw: float, gx: float, gy: float, gyaw: float
     ``|yaw - b| + |b - yaw_end|``; otherwise it turns at least pi. The end may lie
     anywhere within the tolerance, which moves b by at most ``asin(tol_pos / d)``.
     """
-    d = math.hypot(gx - x, gy - y)
+    d = math.sqrt((gx - x) ** 2 + (gy - y) ** 2)
     end = _angle_between(yaw, gyaw) - tol_yaw if has_gyaw else 0.0
     if d <= tol_pos:
         return max(end, 0.0)

@@ -273,7 +273,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             nclosed[item] = True
             expansions += 1
             x, y, yaw, g = nodes[item, 0], nodes[item, 1], nodes[item, 2], nodes[item, 3]
-            dist = math.hypot(x - gx, y - gy)
+            dist = math.sqrt((x - gx) ** 2 + (y - gy) ** 2)
             if dist <= tol_pos and (
                     not has_gyaw or abs((yaw - gyaw + math.pi) % two_pi - math.pi) <= tol_yaw):
                 status, end_node, shot_w = OK, item, -1
