@@ -61,17 +61,21 @@ def _bin_slot(pages: np.ndarray, bx: int, by: int, heading: int, tiles_x: int,
 
 
 @njit(cache=True, inline="always")
-def _new_page(pages: np.ndarray, n_pages: int, bx: int, by: int, tiles_x: int) -> None:
-    """Give the tile of bin (bx, by) page ``n_pages`` (the caller keeps ``pool`` large
-    enough)."""
+def _new_page(pages: np.ndarray, pool: np.ndarray, n_pages: int, bx: int, by: int,
+              tiles_x: int, n_headings: int) -> None:
+    """Give the tile of bin (bx, by) page ``n_pages``, its entries -1 (the caller keeps
+    ``pool`` large enough)."""
     pages[(by >> _TILE_BITS) * tiles_x + (bx >> _TILE_BITS)] = n_pages
+    size = _TILE * _TILE * n_headings
+    pool[n_pages * size:(n_pages + 1) * size] = -1
 
 
 @njit(cache=True)
-def _grow_pool(pool: np.ndarray) -> np.ndarray:
-    """A copy of the page pool with twice the entries, the new ones -1."""
-    grown = np.full(2 * pool.shape[0], -1, dtype=pool.dtype)
-    grown[:pool.shape[0]] = pool
+def _grow_pool(pool: np.ndarray, n_pages: int, n_headings: int) -> np.ndarray:
+    """A pool with twice the entries holding the first ``n_pages`` pages of ``pool``."""
+    grown = np.empty(2 * pool.shape[0], dtype=pool.dtype)
+    used = n_pages * _TILE * _TILE * n_headings
+    grown[:used] = pool[:used]
     return grown
 
 
@@ -214,7 +218,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     bins_y = int(cost.shape[0] * res / bin_size) + 1
     tiles_x = (bins_x + _TILE - 1) >> _TILE_BITS
     pages = np.full(tiles_x * ((bins_y + _TILE - 1) >> _TILE_BITS), -1, dtype=np.int32)
-    pool = np.full(16 * _TILE * _TILE * n_headings, -1, dtype=np.int32)
+    pool = np.empty(16 * _TILE * _TILE * n_headings, dtype=np.int32)
     n_pages = 0
     heap = heap_new(cap)
     size = 0
@@ -231,7 +235,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     nclosed[0] = False
     n_nodes = 1
     bx, by = int((sx - ox) * inv_bin), int((sy - oy) * inv_bin)
-    _new_page(pages, n_pages, bx, by, tiles_x)
+    _new_page(pages, pool, n_pages, bx, by, tiles_x, n_headings)
     n_pages += 1
     pool[_bin_slot(pages, bx, by, int(round((syaw % two_pi) / dyaw_bin)) % n_headings,
                    tiles_x, n_headings)] = 0
@@ -255,7 +259,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
         if size + n_prims + 2 > heap.shape[0]:
             heap = heap_grow(heap)
         if (n_pages + n_prims) * page > pool.shape[0]:
-            pool = _grow_pool(pool)
+            pool = _grow_pool(pool, n_pages, n_headings)
         done = True  # unless the inner loop stops for room
         while size > 0:
             if (n_nodes + n_prims > nodes.shape[0] or size + n_prims + 2 > heap.shape[0]
@@ -366,7 +370,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                     continue
                 if node < 0:
                     if j < 0:
-                        _new_page(pages, n_pages, bx, by, tiles_x)
+                        _new_page(pages, pool, n_pages, bx, by, tiles_x, n_headings)
                         n_pages += 1
                         j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
                     node = n_nodes
