@@ -210,7 +210,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     prim_cells = prim_samples[:, :, :2] * inv_res  # sample offsets in cells
     reach = 1.0 + step * inv_res  # cells: no sample lies farther from its parent
     two_pi = 2.0 * math.pi
-    cap = 1 << 14
+    cap = 1 << 17  # rows, and pages below: np.empty, so memory is touched only as used
     nodes = np.empty((cap, 5))
     links = np.empty((cap, 2), dtype=np.int64)
     nclosed = np.empty(cap, dtype=np.bool_)
@@ -218,7 +218,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     bins_y = int(cost.shape[0] * res / bin_size) + 1
     tiles_x = (bins_x + _TILE - 1) >> _TILE_BITS
     pages = np.full(tiles_x * ((bins_y + _TILE - 1) >> _TILE_BITS), -1, dtype=np.int32)
-    pool = np.empty(16 * _TILE * _TILE * n_headings, dtype=np.int32)
+    pool = np.empty(256 * _TILE * _TILE * n_headings, dtype=np.int32)
     n_pages = 0
     heap = heap_new(cap)
     size = 0
