@@ -36,12 +36,13 @@ _TIME_CHECK_EVERY = 4096
 _TIE_BREAK = 1e-4  # float32 keys: large enough to order ties by g
 _KEY_DROP_BITS = 8
 _KEY_DIV = 1 << _KEY_DROP_BITS
+QUEUE_CAPACITY = 1 << 14  # first entries per radix bucket (grown when full)
 
 
 @njit(cache=True)
 def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: int, res: float,
            cost_weight: float, min_per_m: float, max_expansions: int,
-           max_time_s: float) -> tuple[int, np.ndarray, int]:
+           max_time_s: float, queue_capacity: int) -> tuple[int, np.ndarray, int]:
     """Returns ``(status, cells, expansions)``; ``cells`` (N, 2) int64 (row, col) from start
     to goal, or to the expanded cell nearest the goal (octile) on timeout. The heuristic
     is the octile distance times ``min_per_m``, the cheapest per-metre cost of a move
@@ -60,7 +61,7 @@ def search(cost: np.ndarray, start_r: int, start_c: int, goal_r: int, goal_c: in
         gcost[q, 0] = np.inf
         gcost[q, 1] = flat[q]
     move = np.full(n, 8, dtype=np.uint8)
-    buckets, counts = radix_new(1 << 14)
+    buckets, counts = radix_new(queue_capacity)
     f32 = np.empty(1, dtype=np.float32)  # a key's float32 bits, read through a view
     bits = f32.view(np.uint32)
     s, t = start_r * cols + start_c, goal_r * cols + goal_c
@@ -158,7 +159,8 @@ def plan_astar(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: b
     gc, gr = int((goal[0] - ox) / res), int((goal[1] - oy) / res)
     min_per_m = 1.0 + params.cost_weight * cm.min_passable_cost
     status, cells, expansions = search(cm.cost, sr, sc, gr, gc, res, params.cost_weight,
-                                       min_per_m, params.max_expansions, params.max_time_s)
+                                       min_per_m, params.max_expansions, params.max_time_s,
+                                       QUEUE_CAPACITY)
     info = {"search_s": time.perf_counter() - t0}
     if status == NO_PATH:
         return PlanResult("no_path", np.zeros((0, 3)), 0.0, 0.0, expansions,

@@ -46,6 +46,9 @@ _TILE = 1 << _TILE_BITS
 _TILE_MASK = _TILE - 1
 _TIME_CHECK_EVERY = 1024
 _SHOT_STRIDE = 16  # Dubins shots: checked poses skipped by the first collision pass
+# first sizes of the node and heap arrays and of the page pool (grown when full)
+NODE_CAPACITY = 1 << 17
+PAGE_CAPACITY = 256
 _EPS = 1e-9
 
 
@@ -187,7 +190,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
            cost_weight: float, steer_weight: float, steer_change_weight: float,
            reverse_weight: float, rho: float, max_steer: float,
            analytic_every: int, analytic_max_dist: float,
-           max_expansions: int, max_time_s: float):
+           max_expansions: int, max_time_s: float, node_capacity: int, page_capacity: int):
     """The search loop. Returns ``(status, end_node, shot_word, l0, l1, l2, expansions,
     node_x, node_y, node_yaw, node_parent, node_prim)``; the path is the chain of
     parents of ``end_node`` (primitive ``node_prim`` from its parent) followed by the
@@ -210,7 +213,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     prim_cells = prim_samples[:, :, :2] * inv_res  # sample offsets in cells
     reach = 1.0 + step * inv_res  # cells: no sample lies farther from its parent
     two_pi = 2.0 * math.pi
-    cap = 1 << 17  # rows, and pages below: np.empty, so memory is touched only as used
+    cap = node_capacity  # rows, and pages below: np.empty, touched only as used
     nodes = np.empty((cap, 5))
     links = np.empty((cap, 2), dtype=np.int64)
     nclosed = np.empty(cap, dtype=np.bool_)
@@ -218,7 +221,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     bins_y = int(cost.shape[0] * res / bin_size) + 1
     tiles_x = (bins_x + _TILE - 1) >> _TILE_BITS
     pages = np.full(tiles_x * ((bins_y + _TILE - 1) >> _TILE_BITS), -1, dtype=np.int32)
-    pool = np.empty(256 * _TILE * _TILE * n_headings, dtype=np.int32)
+    pool = np.empty(page_capacity * _TILE * _TILE * n_headings, dtype=np.int32)
     n_pages = 0
     heap = heap_new(cap)
     size = 0
@@ -475,7 +478,8 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
         params.num_headings, params.cost_weight,
         params.steer_weight, params.steer_change_weight, params.reverse_weight,
         params.min_turn_radius_m, params.max_steer_rad, params.analytic_every,
-        params.analytic_max_dist_m, params.max_expansions, max(params.max_time_s - (t2 - t0), 0.0))
+        params.analytic_max_dist_m, params.max_expansions, max(params.max_time_s - (t2 - t0), 0.0),
+        NODE_CAPACITY, PAGE_CAPACITY)
     status, end, word, l0, l1, l2, expansions = out[:7]
     info["search_s"] = time.perf_counter() - t2
     info["search_cpu_s"] = time.thread_time() - cpu2

@@ -108,13 +108,18 @@ def draw_queries(cost: np.ndarray, seed: int, wanted: int, tries: int):
 
 
 def median_of(fn, runs: int):
-    """(median wall time, median CPU time of this thread, last result) of ``runs`` calls."""
-    times, cpus, last = [], [], None
+    """(median wall time, median CPU time of this thread, last result) of ``runs`` calls;
+    the last result's ``info`` gets the medians of the calls' ``search_s`` and
+    ``search_cpu_s`` where the planner reports them."""
+    times, cpus, searches, last = [], [], [], None
     for _ in range(runs):
         c0 = time.thread_time()
         last = fn()
         cpus.append(time.thread_time() - c0)
         times.append(last.time_s)
+        searches.append((last.info.get("search_s", np.nan),
+                         last.info.get("search_cpu_s", np.nan)))
+    last.info["search_s"], last.info["search_cpu_s"] = np.median(searches, axis=0).tolist()
     return float(np.median(times)), float(np.median(cpus)), last
 
 
@@ -207,15 +212,19 @@ def main() -> None:
         return
 
     machine = machine_line()
+    started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     probe_start = speed_probe_ms()
     jit_cold, jit_warm = jit_times()
     p = PlannerParams()
+    cpus = sorted(os.sched_getaffinity(0))
+    pinned = f", pinned to CPU {', '.join(map(str, cpus))}" if len(cpus) < os.cpu_count() else ""
     lines = [
         "## Planners (issue 7): hybrid A* and classical A* on TTA-GEP costs",
         "",
         f"Command: `python scripts/bench_planners.py --difficulty {' '.join(args.difficulty)} "
-        f"--seed {args.seed} --query-seed {args.query_seed} --runs {args.runs}`. "
-        f"Machine: {machine}. One core (`NUMBA_NUM_THREADS=1`); medians of "
+        f"--seed {args.seed} --query-seed {args.query_seed} --queries {args.queries} "
+        f"--tries {args.tries} --runs {args.runs}`, started {started}. "
+        f"Machine: {machine}. One core (`NUMBA_NUM_THREADS=1`{pinned}); medians of "
         f"{args.runs} runs; wall clock, and in brackets the thread's CPU time.",
         "",
         f"JIT compile (first plan with each planner, empty numba cache): {jit_cold:.1f} s; "
@@ -246,9 +255,9 @@ def main() -> None:
         "fingerprint, obstacle index, grid Dijkstra heuristic, search. Replan = the same "
         "goal from the pose 1 m along the first path, the map and heuristic cached (passing "
         "a `CostMap` instead of the array also skips the per-call input scan). Expansions/s "
-        "= expansions / search time of the cold run (wall; CPU). Memory: growth of the peak "
-        "RSS of a fresh process during one cold query (cost copy, obstacle index, heuristic, "
-        "search).",
+        "= expansions / median search time of the cold runs (wall; CPU). Memory: growth of "
+        "the peak RSS of a fresh process during one cold query (cost copy, obstacle index, "
+        "heuristic, search).",
     ]
     write_section("planners", "\n".join(lines))
     print("\n".join(lines))

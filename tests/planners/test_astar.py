@@ -109,3 +109,20 @@ def test_astar_no_path_and_limits():
     r = plan(cost, (1.0, 1.0, 0.0), (5.0, 5.0, 1.0), resolution=RES, planner="astar")
     assert r.ok and r.poses[-1, 2] == 1.0
     assert (r.poses[:, 1].min() < 0.1)  # through the gap at row 0
+
+
+def test_queue_grown_mid_search_gives_the_same_path(monkeypatch):
+    # radix buckets of 16 entries at first: the queue regrows between passes of the
+    # inner loop and the search must find exactly what it finds without regrowing
+    from marstta.planners import astar
+
+    rng = np.random.default_rng(3)
+    cost = rng.random((120, 160)).astype(np.float32) * 0.8
+    cost[rng.random(cost.shape) < 0.15] = 1.0
+    cost[5, 5] = cost[110, 150] = 0.0
+    start, goal = (5.5 * RES, 5.5 * RES, 0.0), (150.5 * RES, 110.5 * RES)
+    big = plan(cost, start, goal, resolution=RES, planner="astar")
+    monkeypatch.setattr(astar, "QUEUE_CAPACITY", 16)
+    r = plan(cost, start, goal, resolution=RES, planner="astar")
+    assert r.status == big.status and r.expansions == big.expansions > 1000
+    np.testing.assert_array_equal(r.poses, big.poses)

@@ -179,17 +179,25 @@ def test_a_map_edited_in_place_is_planned_afresh():
     assert a.poses[np.abs(a.poses[:, 1] - 13.5) < 0.5, 0].min() > 27.0
 
 
-def test_closed_set_pages_grow_over_a_wide_search():
-    # a wide open map explored far and wide: the paged closed set must allocate many
-    # pages (more than its first 16) and keep every bin distinct
+def test_arrays_grown_mid_search_give_the_same_path(monkeypatch):
+    # a wide open map explored far and wide; with first sizes of 16 nodes and 1 page the
+    # search regrows its node, heap and page arrays many times between passes of its
+    # inner loop, and must find exactly what it finds without regrowing
+    from marstta.planners import clear_cache, hybrid_astar
+
     cost = open_map(30.0)
     cost[:, 300:304] = 1.0  # a wall with one gap at the far north end
     cost[560:, 300:304] = 0.0
     start, goal = (5.0, 5.0, 0.0), (25.0, 5.0)
+    big = plan(cost, start, goal, resolution=RES)
+    monkeypatch.setattr(hybrid_astar, "NODE_CAPACITY", 16)
+    monkeypatch.setattr(hybrid_astar, "PAGE_CAPACITY", 1)
+    clear_cache()
     r = plan(cost, start, goal, resolution=RES)
     assert r.ok, r.message
     check_hybrid_path(r.poses, start, goal, cost, RES, P)
-    assert r.expansions > 5000
+    assert r.expansions > 5000 and r.expansions == big.expansions
+    np.testing.assert_array_equal(r.poses, big.poses)
 
 
 def test_analytic_shot_respects_costs():
