@@ -195,12 +195,12 @@ def _row_hits(next_col: np.ndarray, c0: np.ndarray, c1: np.ndarray, k: int, i: i
 @njit(cache=True, inline="always")
 def _table_hits(next_col: np.ndarray, coarse_next: np.ndarray, block: int,
                 f0: np.ndarray, f1: np.ndarray, f_half: int,
-                k0: np.ndarray, k1: np.ndarray, k_half: int, k: int, ci: int, cj: int) -> bool:
-    """The rectangle of yaw bin k centred in map cell (ci, cj) on the span tables: a
-    coarse row whose span holds a blocked block (or leaves the map) has its ``block``
-    map rows read; no other map row can hold an impassable cell the rectangle touches,
-    since both tables cover it."""
-    bi, bj = ci // block, cj // block
+                k0: np.ndarray, k1: np.ndarray, k_half: int, k: int, ci: int, cj: int,
+                bi: int, bj: int) -> bool:
+    """The rectangle of yaw bin k centred in map cell (ci, cj), coarse cell (bi, bj), on
+    the span tables: a coarse row whose span holds a blocked block (or leaves the map)
+    has its ``block`` map rows read; no other map row can hold an impassable cell the
+    rectangle touches, since both tables cover it."""
     for i in range(2 * k_half + 1):
         br = bi + i - k_half
         if not _row_hits(coarse_next, k0, k1, k, i, br, bj):
@@ -258,4 +258,5 @@ def footprint_collides(x: float, y: float, yaw: float, resolution: float, ox: fl
         return False
     n_yaw = f0.shape[0]
     k = int(round(yaw * (n_yaw / (2.0 * math.pi)))) % n_yaw
-    return _table_hits(next_col, coarse_next, block, f0, f1, f_half, k0, k1, k_half, k, ci, cj)
+    return _table_hits(next_col, coarse_next, block, f0, f1, f_half, k0, k1, k_half, k, ci, cj,
+                       bi, bj)

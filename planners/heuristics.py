@@ -42,7 +42,7 @@ def octile(dx: float, dy: float) -> float:
 
 
 @njit(cache=True, inline="always")
-def _angle_between(a: float, b: float) -> float:
+def angle_between(a: float, b: float) -> float:
     """Distance on the circle between angles a and b, radians in [0, pi] (a floor, not
     the float modulo, which numba compiles to a library call)."""
     d = a - b
@@ -62,14 +62,14 @@ def turn_bound(x: float, y: float, yaw: float, gx: float, gy: float, gyaw: float
     anywhere within the tolerance, which moves b by at most ``asin(tol_pos / d)``.
     """
     d = math.sqrt((gx - x) ** 2 + (gy - y) ** 2)
-    end = _angle_between(yaw, gyaw) - tol_yaw if has_gyaw else 0.0
+    end = angle_between(yaw, gyaw) - tol_yaw if has_gyaw else 0.0
     if d <= tol_pos:
         return max(end, 0.0)
     slack = math.asin(tol_pos / d)
     b = math.atan2(gy - y, gx - x)
-    via = max(_angle_between(yaw, b) - slack, 0.0)
+    via = max(angle_between(yaw, b) - slack, 0.0)
     if has_gyaw:
-        via += max(_angle_between(b, gyaw) - slack - tol_yaw, 0.0)
+        via += max(angle_between(b, gyaw) - slack - tol_yaw, 0.0)
     return max(min(via, math.pi), end, 0.0)
 
 

@@ -35,7 +35,7 @@ from .costmap import CostMap
 from .dubins import WORDS, dubins_samples, dubins_shortest, dubins_walker, walk_pose
 from .footprint import SpanTable, disc_cover, footprint_collides, span_table
 from .heap import heap_grow, heap_new, heap_pop, heap_push
-from .heuristics import octile, turn_bound
+from .heuristics import angle_between, octile, turn_bound
 from .metrics import path_cost, path_length
 from .motion import Primitives, build_primitives
 from .params import PlannerParams
@@ -282,7 +282,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             x, y, yaw, g = nodes[item, 0], nodes[item, 1], nodes[item, 2], nodes[item, 3]
             dist = math.sqrt((x - gx) ** 2 + (y - gy) ** 2)
             if dist <= tol_pos and (
-                    not has_gyaw or abs((yaw - gyaw + math.pi) % two_pi - math.pi) <= tol_yaw):
+                    not has_gyaw or angle_between(yaw, gyaw) <= tol_yaw):
                 status, end_node, shot_w = OK, item, -1
                 break
             hh = nodes[item, 4] - g
