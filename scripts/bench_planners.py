@@ -108,9 +108,9 @@ def draw_queries(cost: np.ndarray, seed: int, wanted: int, tries: int):
 
 
 def median_of(fn, runs: int):
-    """(median wall time, median CPU time of this thread, last result) of ``runs`` calls;
-    the last result's ``info`` gets the medians of the calls' ``search_s`` and
-    ``search_cpu_s`` where the planner reports them."""
+    """(median wall time, median CPU time of this thread, median (wall, CPU) search time
+    of the planner's ``info`` (nan where it reports none), last result) of ``runs``
+    calls."""
     times, cpus, searches, last = [], [], [], None
     for _ in range(runs):
         c0 = time.thread_time()
@@ -119,8 +119,8 @@ def median_of(fn, runs: int):
         times.append(last.time_s)
         searches.append((last.info.get("search_s", np.nan),
                          last.info.get("search_cpu_s", np.nan)))
-    last.info["search_s"], last.info["search_cpu_s"] = np.median(searches, axis=0).tolist()
-    return float(np.median(times)), float(np.median(cpus)), last
+    search_s, search_cpu = np.median(searches, axis=0).tolist()
+    return float(np.median(times)), float(np.median(cpus)), (search_s, search_cpu), last
 
 
 def pose_along(poses: np.ndarray, s_m: float) -> np.ndarray:
@@ -292,14 +292,13 @@ def bench_map(difficulty: str, args):
             clear_cache()
             return plan(cost, start, goal, resolution=RES)
 
-        cold_s, cold_cpu, hyb = median_of(cold, args.runs)
-        rate = hyb.expansions / hyb.info["search_s"]
-        rate_cpu = hyb.expansions / hyb.info["search_cpu_s"]
+        cold_s, cold_cpu, (search_s, search_cpu), hyb = median_of(cold, args.runs)
+        rate, rate_cpu = hyb.expansions / search_s, hyb.expansions / search_cpu
         pose = pose_along(hyb.poses, 1.0)
         plan(cost, start, goal, resolution=RES)  # map and heuristic cached
-        replan_s, replan_cpu, rep = median_of(
+        replan_s, replan_cpu, _, rep = median_of(
             lambda pose=pose, goal=goal: plan(cost, pose, goal, resolution=RES), args.runs)
-        astar_s, astar_cpu, ast = median_of(lambda start=start, goal=goal: plan(
+        astar_s, astar_cpu, _, ast = median_of(lambda start=start, goal=goal: plan(
             cost, start, goal, resolution=RES, planner="astar"), args.runs)
         with tempfile.TemporaryDirectory() as tmp:
             npy = os.path.join(tmp, "cost.npy")
@@ -334,7 +333,7 @@ def bench_map(difficulty: str, args):
                 continue
             g = xy[ring[rng.integers(ring.size)]]
             start = np.array([s[0], s[1], rng.uniform(-np.pi, np.pi)])
-            astar_s, astar_cpu, ast = median_of(lambda start=start, g=g: plan(
+            astar_s, astar_cpu, _, ast = median_of(lambda start=start, g=g: plan(
                 cost, start, g, resolution=RES, planner="astar"), args.runs)
             lines.append(f"| ({s[0]:.2f}, {s[1]:.2f}) -> ({g[0]:.2f}, {g[1]:.2f}) | "
                          f"{astar_s * 1e3:.0f} ({astar_cpu * 1e3:.0f}) | {ast.expansions} | "
