@@ -19,6 +19,7 @@ demo: $(STAMP)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(PY) scripts/check_imports.py
 
 test: lint
 	$(VENV)/bin/pytest -q

@@ -1,4 +1,6 @@
-"""Procedural terrains and the MuJoCo simulation."""
+"""The simulator and what it renders: terrains, the MuJoCo scene and rover, terramechanics,
+Navcam rendering, ``MarsTTA-v0`` and its task sampling. The only package that imports
+MuJoCo."""
 
 from . import rendering as rendering  # first: picks the GL backend before mujoco loads
 from .mars_env import MarsTTAConfig as MarsTTAConfig
@@ -7,24 +9,19 @@ from .mars_env import RewardWeights as RewardWeights
 from .navcam import NavcamFrame as NavcamFrame
 from .navcam import NavcamParams as NavcamParams
 from .navcam import NavcamRenderer as NavcamRenderer
-from .navcam import StereoRig as StereoRig
+from .navcam import rig_from_model as rig_from_model
 from .navcam_labels import pixel_labels as pixel_labels
 from .navcam_mapper import NavcamMapper as NavcamMapper
 from .navcam_mapper import NavcamMapperParams as NavcamMapperParams
-from .rover import GEOMETRY as GEOMETRY
-from .rover import RoverGeometry as RoverGeometry
 from .scene import SceneSettings as SceneSettings
 from .scene import build_scene as build_scene
-from .stereo import PoseNoise as PoseNoise
-from .stereo import StereoParams as StereoParams
+from .terrain import DIFFICULTIES as DIFFICULTIES
 from .terrain import FORMAT_VERSION as FORMAT_VERSION
 from .terrain import Terrain as Terrain
+from .terrain import TerrainParams as TerrainParams
+from .terrain import TextureParams as TextureParams
 from .terrain import class_fractions as class_fractions
-from .terrain_generation import DIFFICULTIES as DIFFICULTIES
-from .terrain_generation import TerrainParams as TerrainParams
-from .terrain_generation import generate_terrain as generate_terrain
-from .terrain_preview import save_preview as save_preview
+from .terrain import generate_terrain as generate_terrain
+from .terrain import terrain_texture as terrain_texture
 from .terramechanics import SOIL_TABLE as SOIL_TABLE
 from .terramechanics import SoilParams as SoilParams
-from .textures import TextureParams as TextureParams
-from .textures import terrain_texture as terrain_texture

@@ -13,23 +13,22 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces, utils
-from scipy import ndimage
-from scipy.ndimage import maximum_filter
 
+from marstta.core.grid import COST, ELEVATION, LABEL, GridMap
+from marstta.core.rover import RoverSpec
+from marstta.core.validation import non_negative, positive
 from marstta.tta.classifier import CLASSIFIER_MODES, make_classifier
-from marstta.tta.validation import non_negative, positive
+from marstta.tta.stereo import StereoParams
 
 from . import rendering
 from .navcam import NavcamParams
 from .navcam_mapper import NavcamMapperParams
 from .perception import PERCEPTIONS, GroundTruthMap, NavcamMap
-from .rover import GEOMETRY, MARS_GRAVITY, STEERED, WHEELS, wheel_commands
+from .rover import MARS_GRAVITY, STEERED, WHEELS, check_model, wheel_commands
 from .scene import MAX_TEXTURE_SIDE, Scene, SceneSettings, build_scene
-from .stereo import StereoParams
-from .terrain import Terrain
-from .terrain_generation import generate_terrain
+from .tasks import TaskSampler
+from .terrain import Terrain, generate_terrain, terrain_texture
 from .terramechanics import WheelParams, WheelSoil
-from .textures import terrain_texture
 
 #: MuJoCo warnings that mean the simulation diverged (MuJoCo then resets the data).
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
@@ -76,7 +75,8 @@ class MarsTTAConfig:
     timestep_s: float = 0.02
     control_dt_s: float = 0.2
     settle_s: float = 1.0
-    max_speed_mps: float = 0.3
+    #: the rover: dimensions (checked against the MJCF), R_mr and top speed
+    rover: RoverSpec = field(default_factory=RoverSpec)
     #: task: start-goal distance range (m), goal radius (m), keep-out from the map edge (m)
     goal_distance_min_m: float = 8.0
     goal_distance_max_m: float = 15.0
@@ -126,16 +126,27 @@ class MarsTTAConfig:
     @classmethod
     def with_overrides(cls, base: MarsTTAConfig | None = None, **overrides: Any) -> MarsTTAConfig:
         """``base`` (default: the defaults) with ``overrides``; an unknown name or a bad
-        value raises ``ValueError``."""
+        value raises ``ValueError``. ``rover`` and ``reward`` may be given as dicts of
+        their fields (as JSON command lines do), which override the base's."""
         names = {f.name for f in fields(cls)}
         unknown = sorted(set(overrides) - names)
         if unknown:
             raise ValueError(f"unknown MarsTTAEnv arguments {unknown}; valid are {sorted(names)}")
-        return replace(cls() if base is None else base, **overrides)
+        base = cls() if base is None else base
+        for name in ("rover", "reward"):
+            value = overrides.get(name)
+            if isinstance(value, dict):
+                inner = getattr(base, name)
+                valid = {f.name for f in fields(inner)}
+                if set(value) - valid:
+                    raise ValueError(f"unknown {name} fields {sorted(set(value) - valid)}; "
+                                     f"valid are {sorted(valid)}")
+                overrides[name] = replace(inner, **value)
+        return replace(base, **overrides)
 
     def __post_init__(self) -> None:
         for name in ("terrain_size_m", "terrain_resolution_m", "physics_resolution_m",
-                     "timestep_s", "control_dt_s", "max_speed_mps", "goal_distance_min_m",
+                     "timestep_s", "control_dt_s", "goal_distance_min_m",
                      "goal_tolerance_m", "roll_limit_deg", "pitch_limit_deg",
                      "entrapment_window_s", "entrapment_progress_m", "impact_load_factor",
                      "collision_debounce_s", "navcam_range_m",
@@ -166,6 +177,8 @@ class MarsTTAConfig:
                 raise ValueError(f"{name} must be an integer >= 2, got {v!r}")
         if not isinstance(self.reward, RewardWeights):
             raise ValueError("reward must be a RewardWeights")
+        if not isinstance(self.rover, RoverSpec):
+            raise ValueError("rover must be a RoverSpec")
 
 
 def _euler(xmat: np.ndarray) -> tuple[float, float, float]:
@@ -181,8 +194,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     """A Mars rover in MuJoCo on a procedural terrain, scored on collisions, roll-overs,
     sand entrapment and time.
 
-    The rover is a six-wheel rocker-bogie (``assets/rover/rover.xml``: L = 1.5 m,
-    R_mr = 5 m, 183 kg, Mars gravity) on a heightfield from
+    The rover is a six-wheel rocker-bogie (``assets/rover/rover.xml``, 183 kg, Mars
+    gravity; its dimensions, R_mr and top speed are ``rover``, a
+    :class:`~marstta.core.rover.RoverSpec`) on a heightfield from
     :func:`marstta.envs.generate_terrain`. Wheel-soil interaction per terrain class
     (Bekker sinkage, compaction resistance, Janosi-Hanamoto slip) is in
     :mod:`marstta.envs.terramechanics`: wheels sink in sand, slip rises and a slipping
@@ -193,7 +207,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
 
     | index | action |
     |---|---|
-    | 0 | speed, fraction of ``max_speed_mps`` (negative reverses) |
+    | 0 | speed, fraction of ``rover.max_speed_mps`` (negative reverses) |
     | 1 | steering, fraction of theta_ma = atan(L / R_mr) (paper eq 16), left positive |
 
     The path curvature is ``tan(a1 theta_ma) / L``, so at most 1 / R_mr.
@@ -302,8 +316,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self.observation_space = spaces.Dict(obs)
         half = (np.arange(n) - (n - 1) / 2.0) * cfg.map_patch_resolution_m
         self._patch_y, self._patch_x = np.meshgrid(half, half, indexing="ij")
-        self._soil = WheelSoil(len(WHEELS), WheelParams(radius_m=GEOMETRY.wheel_radius_m,
-                                                        width_m=GEOMETRY.wheel_width_m))
+        self.rover = cfg.rover
+        self._soil = WheelSoil(len(WHEELS), WheelParams(radius_m=self.rover.wheel_radius_m,
+                                                        width_m=self.rover.wheel_width_m))
         self._static_load = 0.0
         self._slip_measured = 0.0
         self.terrain: Terrain | None = None
@@ -346,6 +361,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             texture = terrain_texture(terrain, texel_size_m=texel)
         self._scene = build_scene(terrain, self._scene_settings, texture)
         self.model = self._scene.model
+        check_model(self.model, self.rover)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._chassis = m.body("chassis").id
@@ -361,13 +377,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         # the ground truth, analysed once per terrain: task sampling, soil grade, and the
         # map patch unless the rover maps with its Navcam
         self._truth = GroundTruthMap(terrain, cfg.cost_map_resolution_m)
-        self._elev_map = self._truth.elevation
-        self._map = self._truth
-        impassable = self._truth.cost >= 1.0
-        reach = max(1, int(math.ceil(cfg.clearance_m / self._truth.resolution)))
-        self._blocked = maximum_filter(impassable, size=2 * reach + 1)
-        reach = max(1, int(math.ceil(cfg.corridor_clearance_m / self._truth.resolution)))
-        self._corridor = ~maximum_filter(impassable, size=2 * reach + 1)
+        self._labels = GridMap.from_layers(terrain.resolution, terrain.origin,
+                                           **{LABEL: terrain.labels})
+        self._tasks = TaskSampler(self._truth.grid, cfg.clearance_m, cfg.corridor_clearance_m)
         if navcam:
             side = cfg.navcam_map_px
             oracle = "points" if cfg.classifier == "oracle" else None
@@ -377,52 +389,20 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         else:
             self.perception = self._truth
 
-    # ---- sampling -------------------------------------------------------------------
-    def _sample_task(self) -> tuple[np.ndarray, np.ndarray]:
-        cfg, mp = self.config, self._map
-        rows, cols = mp.elevation.shape
-        r = mp.resolution
-        m_cells = int(math.ceil(cfg.edge_margin_m / r))
-        free = ~self._blocked
-        free[:m_cells] = False
-        free[-m_cells:] = False
-        free[:, :m_cells] = False
-        free[:, -m_cells:] = False
-        cells = np.argwhere(free)
-        if len(cells) < 2:
-            raise ValueError("the terrain has no passable ground to start on")
-        # the goal lies in the start's connected region of ground at least
-        # corridor_clearance_m clear: every task has a path the ground truth allows
-        region, _ = ndimage.label(self._corridor, structure=np.ones((3, 3)))
-        cell_region = region[cells[:, 0], cells[:, 1]]
-        centres = mp.origin + (cells[:, ::-1] + 0.5) * r
-        for _ in range(64):
-            i = self.np_random.integers(len(centres))
-            start = centres[i]
-            d = np.hypot(*(centres - start).T)
-            ok = np.flatnonzero((d >= cfg.goal_distance_min_m) & (d <= cfg.goal_distance_max_m)
-                                & (cell_region == cell_region[i]))
-            if len(ok):
-                goal = centres[ok[self.np_random.integers(len(ok))]]
-                bearing = math.atan2(goal[1] - start[1], goal[0] - start[0])
-                yaw = bearing + float(self.np_random.uniform(-math.pi / 4, math.pi / 4))
-                return np.array([start[0], start[1], yaw]), goal.copy()
-        raise ValueError("found no start and goal on passable ground at the requested distance")
-
     def _place(self, start: np.ndarray) -> None:
         m, d, t = self.model, self.data, self._scene.physics_terrain
         x, y, yaw = (float(v) for v in start)
         lo = np.array(t.origin) + t.resolution
         hi = np.array(t.origin) + np.array(t.size_m) - t.resolution
         c, s = math.cos(yaw), math.sin(yaw)
-        wheels = GEOMETRY.wheel_xy() @ np.array([[c, s], [-s, c]]) + [x, y]
+        wheels = self.rover.wheel_xy() @ np.array([[c, s], [-s, c]]) + [x, y]
         if (wheels < lo).any() or (wheels > hi).any():
             raise ValueError(f"start ({x:.3g}, {y:.3g}) puts the rover off the map")
         ground = float(np.max(t.height_at(np.vstack([wheels, [x, y]]))))
         mujoco.mj_resetData(m, d)
-        d.qpos[:3] = [x, y, ground + GEOMETRY.ride_height_m + 0.03]
+        d.qpos[:3] = [x, y, ground + self.rover.ride_height_m + 0.03]
         d.qpos[3:7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
-        m.geom_size[self._wheel_geoms, 0] = GEOMETRY.wheel_radius_m
+        m.geom_size[self._wheel_geoms, 0] = self.rover.wheel_radius_m
         self._soil.reset()
         mujoco.mj_forward(m, d)
         settle = int(round(self.config.settle_s / m.opt.timestep))
@@ -436,7 +416,10 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._load_terrain(options)
         start, goal = options.get("start"), options.get("goal")
         if start is None or goal is None:
-            start_s, goal_s = self._sample_task()
+            cfg = self.config
+            start_s, goal_s = self._tasks.sample(
+                self.np_random, (cfg.goal_distance_min_m, cfg.goal_distance_max_m),
+                cfg.edge_margin_m)
             start = start_s if start is None else start
             goal = goal_s if goal is None else goal
         if options.get("start") is not None:
@@ -481,15 +464,22 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         """Draw ``path`` ((K, 2) world x, y) in ``rgb_array`` frames; None removes it."""
         self.planned_path = None if path is None else self._check_path(path)
 
+    def rover_pose(self) -> np.ndarray:
+        """The chassis pose now: (3,) world x, y (m) and yaw (rad)."""
+        _, _, yaw = _euler(self.data.xmat[self._chassis])
+        x, y = self.data.xpos[self._chassis, :2]
+        return np.array([x, y, yaw])
+
     def step(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (2,) or not np.isfinite(a).all():
             raise ValueError(f"action must be 2 finite numbers, got {action!r}")
         a = np.clip(a, -1.0, 1.0)
         cfg, m, d = self.config, self.model, self.data
-        speed = a[0] * cfg.max_speed_mps
-        curvature = math.tan(a[1] * GEOMETRY.max_steer_rad) / GEOMETRY.length_m
-        steer, v_wheel = wheel_commands(speed, curvature)
+        rover = self.rover
+        speed = a[0] * rover.max_speed_mps
+        curvature = rover.curvature(a[1] * rover.max_steer_rad)
+        steer, v_wheel = wheel_commands(speed, curvature, rover)
         self._apply_soil(v_wheel)
         radius = m.geom_size[self._wheel_geoms, 0]
         d.ctrl[self._drive] = v_wheel * (1.0 - self._soil.slip) / radius
@@ -544,20 +534,20 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
 
     # ---- physics helpers --------------------------------------------------------------
     def _apply_soil(self, v_wheel: np.ndarray) -> None:
-        m, d, mp = self.model, self.data, self._map
+        m, d, truth = self.model, self.data, self._truth.grid
         xy = d.xpos[self._wheel_bodies, :2]
-        classes = self._lookup(self.terrain.labels, self.terrain, xy, fill=0)
+        classes = self._labels.sample(LABEL, xy, fill=0)
         load = d.sensordata[self._touch]
         # grade from the terrain surface along the heading (not the chassis attitude, which
         # the wheels' own ruts tilt): W tan(theta) = m g sin(theta) to push uphill
         fwd = d.xmat[self._chassis].reshape(3, 3)[:2, 0]
         fwd = fwd / max(float(np.hypot(*fwd)), 1e-9)
-        ahead = self._lookup(self._elev_map, mp, xy + GRADE_BASE_M * fwd, fill=np.float32(0.0))
-        behind = self._lookup(self._elev_map, mp, xy - GRADE_BASE_M * fwd, fill=np.float32(0.0))
+        ahead = truth.sample(ELEVATION, xy + GRADE_BASE_M * fwd, fill=0.0)
+        behind = truth.sample(ELEVATION, xy - GRADE_BASE_M * fwd, fill=0.0)
         slope = (ahead - behind) / (2.0 * GRADE_BASE_M)
         grade = load * slope * np.sign(v_wheel)
         self._soil.update(load, classes, grade, np.abs(v_wheel) > 1e-3, self._dt)
-        m.geom_size[self._wheel_geoms, 0] = GEOMETRY.wheel_radius_m - self._soil.sinkage_m
+        m.geom_size[self._wheel_geoms, 0] = self.rover.wheel_radius_m - self._soil.sinkage_m
         m.geom_friction[self._wheel_geoms, 0] = self._soil.friction
         self._wheel_classes = classes
 
@@ -609,21 +599,10 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
 
     def _on_map(self, xy: np.ndarray) -> bool:
         t = self._scene.physics_terrain
-        margin = GEOMETRY.length_m / 2.0 + GEOMETRY.wheel_radius_m + t.resolution
+        margin = self.rover.length_m / 2.0 + self.rover.wheel_radius_m + t.resolution
         lo = np.array(t.origin) + margin
         hi = np.array(t.origin) + np.array(t.size_m) - margin
         return bool(np.all(xy >= lo) and np.all(xy <= hi))
-
-    @staticmethod
-    def _lookup(grid: np.ndarray, t: Any, xy: np.ndarray, fill: float) -> np.ndarray:
-        """Nearest-cell values of ``grid`` at points ``xy`` (..., 2); ``t`` gives the grid's
-        ``origin`` and ``resolution`` (a :class:`Terrain` or a perceived map)."""
-        col = np.floor((xy[..., 0] - t.origin[0]) / t.resolution).astype(np.int64)
-        row = np.floor((xy[..., 1] - t.origin[1]) / t.resolution).astype(np.int64)
-        inside = (row >= 0) & (row < grid.shape[0]) & (col >= 0) & (col < grid.shape[1])
-        out = np.full(xy.shape[:-1], fill, dtype=grid.dtype)
-        out[inside] = grid[row[inside], col[inside]]
-        return out
 
     # ---- observation and info ---------------------------------------------------------
     def _observation(self) -> dict[str, np.ndarray]:
@@ -643,11 +622,11 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         py = pos[1] + s * self._patch_x + c * self._patch_y
         pts = np.stack([px, py], axis=-1)
         # the ground under the rover from the truth (a Navcam map has none there)
-        ground = self._lookup(self._elev_map, self._map, pos[None, :2], fill=0.0)[0]
-        seen = self.perception
-        elev = self._lookup(seen.elevation, seen, pts, fill=np.float32(np.nan)) - ground
+        ground = self._truth.grid.sample(ELEVATION, pos[None, :2], fill=0.0)[0]
+        seen = self.perception.grid
+        elev = seen.sample(ELEVATION, pts, fill=np.nan) - ground
         elev = np.nan_to_num(elev, nan=0.0)  # unknown ground: level with the rover
-        cost = self._lookup(seen.cost, seen, pts, fill=np.float32(1.0))
+        cost = seen.sample(COST, pts, fill=1.0)
         obs = {"state": state, "goal": goal,
                "local_map": np.stack([elev, cost]).astype(np.float32)}
         if cfg.navcam_images:
@@ -713,7 +692,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
 
     def _draw_path(self, scene: mujoco.MjvScene) -> None:
         p = self.planned_path
-        z = self._lookup(self._elev_map, self._map, p, fill=np.float32(0.0)) + 0.05
+        z = self._truth.grid.sample(ELEVATION, p, fill=0.0) + 0.05
         pts = np.column_stack([p, z])
         for a, b in zip(pts[:-1], pts[1:], strict=True):
             if scene.ngeom >= scene.maxgeom:

@@ -13,7 +13,8 @@ Intrinsics follow from MuJoCo's vertical field of view ``fovy`` and the image si
 point at the image centre, ``cx = (W - 1) / 2``, ``cy = (H - 1) / 2`` with pixel
 centres at integer coordinates. The two cameras share one orientation and are
 displaced along the optical x axis (the right camera at +baseline), so the rendered
-pair is already rectified; :meth:`StereoRig.from_model` checks this.
+pair is already rectified; :func:`rig_from_model` checks this and returns the
+:class:`~marstta.tta.camera.StereoRig` the matcher works with.
 
 Rendering uses one :class:`mujoco.Renderer` for every frame; RGB is what the stereo
 matcher sees. Depth and segmentation of the left camera are rendered only on
@@ -23,10 +24,12 @@ request, as ground truth for tests, metrics and labels, never as the sensor.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+
+from marstta.tta.camera import StereoRig, invert_pose, make_pose
 
 from . import rendering
 
@@ -56,144 +59,60 @@ class NavcamParams:
                 raise ValueError(f"{name} must be an integer >= 16 pixels, got {v!r}")
 
 
-def make_pose(rotation: np.ndarray, translation: np.ndarray) -> np.ndarray:
-    """4x4 homogeneous transform from a 3x3 rotation and a 3-vector."""
-    t = np.eye(4)
-    t[:3, :3] = rotation
-    t[:3, 3] = translation
-    return t
+@dataclass(frozen=True)
+class NavcamIds:
+    """MuJoCo ids of the two Navcams and of the body that carries them."""
 
-
-def invert_pose(pose: np.ndarray) -> np.ndarray:
-    """Inverse of a 4x4 rigid transform."""
-    r = pose[:3, :3]
-    return make_pose(r.T, -r.T @ pose[:3, 3])
-
-
-@dataclass(frozen=True, eq=False)
-class StereoRig:
-    """A rectified stereo pair: intrinsics, baseline, Q and the camera mounting.
-
-    Attributes
-    ----------
-    width, height : image size in pixels.
-    K : (3, 3) intrinsic matrix of both cameras (pixels).
-    baseline_m : distance between the optical centres, the right camera at +x.
-    rover_from_left : (4, 4) pose of the left optical frame in the rover frame.
-    left_camera, right_camera, rover_body : MuJoCo ids of the cameras and the body.
-    """
-
-    width: int
-    height: int
-    K: np.ndarray
-    baseline_m: float
-    rover_from_left: np.ndarray
     left_camera: int
     right_camera: int
     rover_body: int
 
-    @classmethod
-    def from_model(cls, model: mujoco.MjModel, params: NavcamParams | None = None) -> StereoRig:
-        """The rig of ``model``'s two Navcams at ``params``' resolution.
 
-        Raises ``ValueError`` for unknown names, cameras not mounted on the rover body,
-        or a pair that is not rectified (different orientation or field of view, or a
-        displacement not along the optical x axis).
-        """
-        p = NavcamParams() if params is None else params
-        try:
-            left = model.camera(p.left_camera).id
-            right = model.camera(p.right_camera).id
-            body = model.body(p.rover_body).id
-        except KeyError as exc:
-            raise ValueError(f"the model lacks a Navcam element: {exc}") from None
-        for cam in (left, right):
-            if model.cam_bodyid[cam] != body:
-                raise ValueError(f"camera {model.camera(cam).name!r} is not mounted on body "
-                                 f"{p.rover_body!r}")
-            if model.cam_mode[cam] != mujoco.mjtCamLight.mjCAMLIGHT_FIXED:
-                raise ValueError(f"camera {model.camera(cam).name!r} must be fixed to its body")
-        fovy = float(model.cam_fovy[left])
-        if not math.isclose(fovy, float(model.cam_fovy[right]), abs_tol=1e-9):
-            raise ValueError("the two Navcams have different fields of view")
-        poses = []
-        for cam in (left, right):
-            rot = np.empty(9)
-            mujoco.mju_quat2Mat(rot, model.cam_quat[cam])
-            poses.append(make_pose(rot.reshape(3, 3) @ _MJ_FROM_OPTICAL, model.cam_pos[cam]))
-        rover_from_left, rover_from_right = poses
-        if not np.allclose(rover_from_left[:3, :3], rover_from_right[:3, :3],
-                           atol=_RECTIFIED_TOL):
-            raise ValueError("the two Navcams are not parallel: the pair is not rectified")
-        offset = invert_pose(rover_from_left) @ rover_from_right  # right in the left frame
-        shift = offset[:3, 3]
-        baseline = float(shift[0])
-        if baseline <= 0.0 or not np.allclose(shift[1:], 0.0, atol=_RECTIFIED_TOL):
-            raise ValueError(f"the right Navcam must sit on the left one's +x axis, "
-                             f"found an offset of {shift.round(6).tolist()} m")
-        f = (p.height / 2.0) / math.tan(math.radians(fovy) / 2.0)
-        k = np.array([[f, 0.0, (p.width - 1) / 2.0], [0.0, f, (p.height - 1) / 2.0],
-                      [0.0, 0.0, 1.0]])
-        return cls(width=p.width, height=p.height, K=k, baseline_m=baseline,
-                   rover_from_left=rover_from_left, left_camera=left, right_camera=right,
-                   rover_body=body)
+def rig_from_model(model: mujoco.MjModel, params: NavcamParams | None = None
+                   ) -> tuple[StereoRig, NavcamIds]:
+    """The rig of ``model``'s two Navcams at ``params``' resolution, and their ids.
 
-    # ---- intrinsics -------------------------------------------------------------------
-    @property
-    def focal_px(self) -> float:
-        """Focal length in pixels (both axes)."""
-        return float(self.K[0, 0])
-
-    @property
-    def Q(self) -> np.ndarray:  # noqa: N802 (OpenCV's name for it)
-        """(4, 4) disparity-to-depth matrix: ``Q @ (u, v, d, 1)`` = (X, Y, Z, W) in the left
-        optical frame, point = XYZ / W (OpenCV's ``stereoRectify`` form, equal principal
-        points)."""
-        f, cx, cy = self.K[0, 0], self.K[0, 2], self.K[1, 2]
-        return np.array([[1.0, 0.0, 0.0, -cx], [0.0, 1.0, 0.0, -cy], [0.0, 0.0, 0.0, f],
-                         [0.0, 0.0, 1.0 / self.baseline_m, 0.0]])
-
-    def downsampled(self, factor: int) -> StereoRig:
-        """The rig seen through ``factor`` x ``factor`` pixel-block averaging.
-
-        A coarse pixel ``u`` covers fine pixels ``factor u .. factor u + factor - 1``,
-        so fine ``x = factor x' + (factor - 1) / 2``.
-        """
-        if isinstance(factor, bool) or int(factor) != factor or factor < 1:
-            raise ValueError(f"factor must be an integer >= 1, got {factor!r}")
-        if self.width % factor or self.height % factor:
-            raise ValueError(f"image size {self.width} x {self.height} is not a multiple of "
-                             f"the downsampling factor {factor}")
-        k = self.K.copy()
-        k[0, 0] /= factor
-        k[1, 1] /= factor
-        k[:2, 2] = (k[:2, 2] - (factor - 1) / 2.0) / factor
-        return replace(self, width=self.width // factor, height=self.height // factor, K=k)
-
-    def project(self, points_optical: np.ndarray) -> np.ndarray:
-        """Pixel (u, v) of (N, 3) points in the left optical frame (z > 0); returns (N, 2)."""
-        p = np.asarray(points_optical, dtype=np.float64)
-        uvw = p @ self.K.T
-        return uvw[:, :2] / uvw[:, 2:3]
-
-    def rays(self) -> np.ndarray:
-        """(H, W, 3) left optical-frame directions with z = 1 through every pixel centre."""
-        v, u = np.mgrid[0:self.height, 0:self.width].astype(np.float64)
-        f, cx, cy = self.K[0, 0], self.K[0, 2], self.K[1, 2]
-        return np.stack([(u - cx) / f, (v - cy) / f, np.ones_like(u)], axis=-1)
-
-    # ---- extrinsics -------------------------------------------------------------------
-    def world_from_rover(self, data: mujoco.MjData) -> np.ndarray:
-        """(4, 4) pose of the rover frame in the world at ``data``'s state."""
-        b = self.rover_body
-        return make_pose(data.xmat[b].reshape(3, 3), data.xpos[b])
-
-    def world_from_left(self, data: mujoco.MjData,
-                        world_from_rover: np.ndarray | None = None) -> np.ndarray:
-        """(4, 4) pose of the left optical frame in the world (from the rover pose given,
-        or ``data``'s)."""
-        wr = self.world_from_rover(data) if world_from_rover is None else world_from_rover
-        return wr @ self.rover_from_left
+    Raises ``ValueError`` for unknown names, cameras not mounted on the rover body,
+    or a pair that is not rectified (different orientation or field of view, or a
+    displacement not along the optical x axis).
+    """
+    p = NavcamParams() if params is None else params
+    try:
+        left = model.camera(p.left_camera).id
+        right = model.camera(p.right_camera).id
+        body = model.body(p.rover_body).id
+    except KeyError as exc:
+        raise ValueError(f"the model lacks a Navcam element: {exc}") from None
+    for cam in (left, right):
+        if model.cam_bodyid[cam] != body:
+            raise ValueError(f"camera {model.camera(cam).name!r} is not mounted on body "
+                             f"{p.rover_body!r}")
+        if model.cam_mode[cam] != mujoco.mjtCamLight.mjCAMLIGHT_FIXED:
+            raise ValueError(f"camera {model.camera(cam).name!r} must be fixed to its body")
+    fovy = float(model.cam_fovy[left])
+    if not math.isclose(fovy, float(model.cam_fovy[right]), abs_tol=1e-9):
+        raise ValueError("the two Navcams have different fields of view")
+    poses = []
+    for cam in (left, right):
+        rot = np.empty(9)
+        mujoco.mju_quat2Mat(rot, model.cam_quat[cam])
+        poses.append(make_pose(rot.reshape(3, 3) @ _MJ_FROM_OPTICAL, model.cam_pos[cam]))
+    rover_from_left, rover_from_right = poses
+    if not np.allclose(rover_from_left[:3, :3], rover_from_right[:3, :3],
+                       atol=_RECTIFIED_TOL):
+        raise ValueError("the two Navcams are not parallel: the pair is not rectified")
+    offset = invert_pose(rover_from_left) @ rover_from_right  # right in the left frame
+    shift = offset[:3, 3]
+    baseline = float(shift[0])
+    if baseline <= 0.0 or not np.allclose(shift[1:], 0.0, atol=_RECTIFIED_TOL):
+        raise ValueError(f"the right Navcam must sit on the left one's +x axis, "
+                         f"found an offset of {shift.round(6).tolist()} m")
+    f = (p.height / 2.0) / math.tan(math.radians(fovy) / 2.0)
+    k = np.array([[f, 0.0, (p.width - 1) / 2.0], [0.0, f, (p.height - 1) / 2.0],
+                  [0.0, 0.0, 1.0]])
+    rig = StereoRig(width=p.width, height=p.height, K=k, baseline_m=baseline,
+                    rover_from_left=rover_from_left)
+    return rig, NavcamIds(left_camera=left, right_camera=right, rover_body=body)
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,7 +141,7 @@ class NavcamRenderer:
 
     def __init__(self, model: mujoco.MjModel, params: NavcamParams | None = None) -> None:
         self.params = NavcamParams() if params is None else params
-        self.rig = StereoRig.from_model(model, self.params)
+        self.rig, self.ids = rig_from_model(model, self.params)
         self.model = model
         p = self.params
         if p.width > model.vis.global_.offwidth or p.height > model.vis.global_.offheight:
@@ -241,23 +160,28 @@ class NavcamRenderer:
                segmentation: bool = False) -> NavcamFrame:
         """Render the pair at ``data``'s state (plus left ground-truth depth and
         segmentation on request)."""
-        left = self._render(data, self.rig.left_camera)
-        right = self._render(data, self.rig.right_camera)
+        left = self._render(data, self.ids.left_camera)
+        right = self._render(data, self.ids.right_camera)
         d = s = None
         if depth:
             self._renderer.enable_depth_rendering()
             try:
-                d = self._render(data, self.rig.left_camera).astype(np.float32, copy=False)
+                d = self._render(data, self.ids.left_camera).astype(np.float32, copy=False)
             finally:
                 self._renderer.disable_depth_rendering()
         if segmentation:
             self._renderer.enable_segmentation_rendering()
             try:
-                s = self._render(data, self.rig.left_camera).astype(np.int32, copy=False)
+                s = self._render(data, self.ids.left_camera).astype(np.int32, copy=False)
             finally:
                 self._renderer.disable_segmentation_rendering()
-        return NavcamFrame(left=left, right=right, world_from_rover=self.rig.world_from_rover(data),
+        return NavcamFrame(left=left, right=right, world_from_rover=self.world_from_rover(data),
                            depth=d, segmentation=s)
+
+    def world_from_rover(self, data: mujoco.MjData) -> np.ndarray:
+        """(4, 4) pose of the rover frame in the world at ``data``'s state."""
+        b = self.ids.rover_body
+        return make_pose(data.xmat[b].reshape(3, 3), data.xpos[b])
 
     def close(self) -> None:
         """Release the GL context."""

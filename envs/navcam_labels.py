@@ -15,21 +15,22 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from marstta.tta.classes import UNKNOWN_LABEL, TerrainClass
+from marstta.core.classes import UNKNOWN_LABEL, TerrainClass
+from marstta.tta.stereo import to_world
 
-from .navcam import NavcamFrame, StereoRig
-from .stereo import to_world
+from .navcam import NavcamFrame, NavcamRenderer
 from .terrain import Terrain
 
 
-def pixel_labels(frame: NavcamFrame, rig: StereoRig, model: mujoco.MjModel,
-                 terrain: Terrain, terrain_geom: int) -> np.ndarray:
+def pixel_labels(frame: NavcamFrame, renderer: NavcamRenderer, terrain: Terrain,
+                 terrain_geom: int) -> np.ndarray:
     """uint8 (H, W) class ids of the left image of ``frame``.
 
-    ``frame`` must hold depth and segmentation (``NavcamRenderer.render(data,
-    depth=True, segmentation=True)``); ``terrain`` is the labelled ground truth the
-    heightfield ``terrain_geom`` (a geom id of ``model``) was built from.
+    ``frame`` must hold depth and segmentation (``renderer.render(data, depth=True,
+    segmentation=True)``); ``terrain`` is the labelled ground truth the heightfield
+    ``terrain_geom`` (a geom id of the renderer's model) was built from.
     """
+    rig, model = renderer.rig, renderer.model
     if frame.depth is None or frame.segmentation is None:
         raise ValueError("the frame needs ground-truth depth and segmentation; render it with "
                          "depth=True, segmentation=True")
@@ -42,7 +43,7 @@ def pixel_labels(frame: NavcamFrame, rig: StereoRig, model: mujoco.MjModel,
     obj, kind = frame.segmentation[..., 0], frame.segmentation[..., 1]
     is_geom = (kind == mujoco.mjtObj.mjOBJ_GEOM) & (obj >= 0)
     geom = np.where(is_geom, obj, 0)
-    root = model.body_rootid[rig.rover_body]
+    root = model.body_rootid[renderer.ids.rover_body]
     on_rover = is_geom & (model.body_rootid[model.geom_bodyid[geom]] == root)
     ground = is_geom & (geom == terrain_geom)
 

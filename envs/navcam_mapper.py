@@ -1,7 +1,7 @@
 """The rover's online 2.5D map from its Navcam: render, match, reproject, fuse.
 
 :class:`NavcamMapper` ties the pieces together for the environment: one Navcam
-capture per :meth:`NavcamMapper.update`, SGBM stereo (:mod:`marstta.envs.stereo`),
+capture per :meth:`NavcamMapper.update`, SGBM stereo (:mod:`marstta.tta.stereo`),
 the world-frame cloud by the rover pose (with optional random-walk pose error), and
 the incremental map fusion of :class:`marstta.tta.MapFusion` over the terrain's
 extent. Per-point labels come from a classifier applied to the left image (a
@@ -21,13 +21,13 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from marstta.core.classes import TerrainClass, check_labels
+from marstta.core.validation import positive
 from marstta.tta import CloudFilterParams, FusionParams, GridMap, MapFusion
-from marstta.tta.classes import TerrainClass, check_labels
-from marstta.tta.validation import positive
+from marstta.tta.stereo import PoseNoise, StereoCloud, StereoParams, match, perturb_pose, to_world
 
 from .navcam import NavcamFrame, NavcamParams, NavcamRenderer
 from .navcam_labels import pixel_labels
-from .stereo import PoseNoise, StereoCloud, StereoParams, match, perturb_pose, to_world
 from .terrain import Terrain
 
 #: A terrain classifier: left RGB image uint8 (H, W, 3) -> class ids uint8 (H, W).
@@ -134,7 +134,7 @@ class NavcamMapper:
         frame = self.renderer.render(self.data, depth=pixels, segmentation=pixels)
         labels = None
         if pixels:
-            labels = pixel_labels(frame, self.rig, self.model, self.terrain, self.terrain_geom)
+            labels = pixel_labels(frame, self.renderer, self.terrain, self.terrain_geom)
         elif labeller is not None:
             labels = np.asarray(labeller(frame.left))
             if labels.shape != (self.rig.height, self.rig.width):

@@ -1,12 +1,9 @@
 """What the rover knows of the ground: the privileged terrain, or its own Navcam map.
 
 Both kinds expose the same surface, read by the environment (its egocentric map
-patch) and by planning agents: ``elevation`` (rows, cols) float32 metres with NaN
-unknown, ``labels`` uint8 class ids (255 unlabelled; None when the map has no labels at
-all, classifier mode "none": then the cost is geometry only), ``features`` (the TTA terrain
-features of ``elevation``), ``cost`` (the TTA-GEP cost at zero attitude),
-``resolution`` and ``origin`` of the grid, and ``version``, which grows whenever the
-map changes.
+patch) and by planning agents: ``grid`` (one :class:`~marstta.core.grid.GridMap` with
+the elevation, the labels when there are any, the terrain features and the TTA-GEP cost
+at zero attitude), ``features`` and ``version`` (see :class:`_AnalysedMap`).
 
 * :class:`GroundTruthMap`: the episode's terrain averaged to ``resolution_m``,
   analysed once.
@@ -19,8 +16,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from marstta.tta import TTAParams, gep_cost, terrain_features
-from marstta.tta.classes import UNKNOWN_LABEL
+from marstta.core.grid import ELEVATION, LABEL, GridMap
+from marstta.tta import TTAParams, add_gep_cost, add_terrain_features
 from marstta.tta.classifier import TerrainClassifier
 from marstta.tta.features import TerrainFeatures
 
@@ -30,32 +27,25 @@ from .terrain import Terrain
 #: Perception modes of the environment and of planning agents.
 PERCEPTIONS = ("ground_truth", "navcam")
 
-#: Plane-fit window of the analysis, metres: 0.5 m, a wheel diameter.
-WINDOW_M = 0.5
-
-
-def analysis_params(resolution: float) -> TTAParams:
-    """TTA parameters whose plane-fit window spans about :data:`WINDOW_M` at ``resolution``."""
-    return TTAParams(window=max(3, 2 * int(round(WINDOW_M / 2 / resolution)) + 1))
-
 
 class _AnalysedMap:
-    """Shared part: the analysis of an elevation and label grid."""
+    """Shared part: ``grid``, a :class:`~marstta.core.grid.GridMap` with the layers
+    ``elevation`` (m, NaN unknown), ``label`` (uint8 class ids, ``UNKNOWN_LABEL``
+    unlabelled; absent when the map has no labels: then the cost is geometry only),
+    ``slope_deg``, ``roughness_m``, ``step_m`` and ``cost`` (TTA-GEP at zero attitude);
+    ``features``, the :class:`~marstta.tta.TerrainFeatures` behind them, computed with
+    ``params``; and ``version``, which grows whenever the map changes."""
 
-    elevation: np.ndarray
-    labels: np.ndarray | None
+    grid: GridMap
     features: TerrainFeatures
-    cost: np.ndarray
-    resolution: float
-    origin: tuple[float, float]
     version: int = 0
+    #: the analysis' parameters (the paper's defaults)
+    params = TTAParams()
 
-    def _analyse(self, elevation: np.ndarray, labels: np.ndarray | None) -> None:
-        self.elevation = np.asarray(elevation, dtype=np.float32)
-        self.labels = None if labels is None else np.asarray(labels, dtype=np.uint8)
-        params = analysis_params(self.resolution)
-        self.features = terrain_features(self.elevation, self.resolution, params=params)
-        self.cost = gep_cost(self.features, self.labels, params)
+    def _analyse(self, grid: GridMap) -> None:
+        self.features = add_terrain_features(grid, self.params)
+        add_gep_cost(grid, self.features, self.params)
+        self.grid = grid
         self.version += 1
 
     def close(self) -> None:
@@ -68,9 +58,8 @@ class GroundTruthMap(_AnalysedMap):
     def __init__(self, terrain: Terrain, resolution_m: float) -> None:
         coarse = terrain if terrain.resolution >= resolution_m * (1 - 1e-9) \
             else terrain.resample(resolution_m)
-        self.resolution = coarse.resolution
-        self.origin = coarse.origin
-        self._analyse(coarse.height, coarse.labels)
+        self._analyse(GridMap.from_layers(coarse.resolution, coarse.origin,
+                                          **{ELEVATION: coarse.height, LABEL: coarse.labels}))
 
     def reset(self, rng: np.random.Generator) -> None:
         """Nothing to forget: the truth is known from the start."""
@@ -93,8 +82,6 @@ class NavcamMap(_AnalysedMap):
         self.mapper = NavcamMapper(model, data, terrain, params)
         self.labeller = labeller
         self._labelled = labeller is not None or params.oracle_labels is not None
-        self.resolution = params.resolution_m
-        self.origin = self.mapper.grid.origin
 
     def reset(self, rng: np.random.Generator) -> None:
         """Forget the map and take the first frame at the current pose; ``rng`` draws
@@ -105,9 +92,10 @@ class NavcamMap(_AnalysedMap):
 
     def update(self) -> bool:
         """Fuse a new stereo frame at the current state and re-analyse; returns True."""
-        grid = self.mapper.update(self.labeller)
-        labels = np.nan_to_num(grid["label"], nan=UNKNOWN_LABEL) if self._labelled else None
-        self._analyse(grid["elevation"], labels)
+        built = self.mapper.update(self.labeller)
+        layers = {name: built[name] for name in (ELEVATION, LABEL)
+                  if name == ELEVATION or self._labelled}
+        self._analyse(GridMap.from_layers(built.resolution, built.origin, **layers))
         return True
 
     def close(self) -> None:

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from marstta.tta.classes import CLASS_COLORS
-from marstta.tta.validation import positive
+from marstta.core.classes import CLASS_COLORS
+from marstta.core.validation import positive
 
 from .rover import ROVER_XML
 from .terrain import Terrain
@@ -62,6 +62,10 @@ class Scene:
     model: mujoco.MjModel
     physics_terrain: Terrain
     hfield_geom: int
+
+    def new_data(self) -> mujoco.MjData:
+        """A fresh simulation state of the model (for kinematic captures and rollouts)."""
+        return mujoco.MjData(self.model)
 
 
 def physics_terrain(terrain: Terrain, resolution_m: float) -> Terrain:

@@ -38,8 +38,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from marstta.tta.classes import NUM_CLASSES, TerrainClass
-from marstta.tta.validation import non_negative, positive, unit_interval
+from marstta.core.classes import NUM_CLASSES, TerrainClass
+from marstta.core.validation import non_negative, positive, unit_interval
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,11 @@
 """MarsTTA: planetary-rover navigation over rough, unstructured terrain.
 
-Subpackages: :mod:`marstta.tta` (traversability analysis), :mod:`marstta.planners`
-(path planning), :mod:`marstta.envs` (terrains and the MuJoCo environment).
+Subpackages, in the order of the data flow (docs/architecture.md): :mod:`marstta.core`
+(class ids, validation, the grid map, the rover spec), :mod:`marstta.envs` (terrains and
+the MuJoCo environment), :mod:`marstta.tta` (traversability analysis),
+:mod:`marstta.planners` (path search), :mod:`marstta.nav` (the closed-loop agents),
+:mod:`marstta.bench` (the benchmark), :mod:`marstta.rl` (RL baselines) and
+:mod:`marstta.viz` (figures).
 """
 
 from importlib.metadata import PackageNotFoundError, version

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
+from marstta.core.validation import parse_assignments
 from marstta.tta.classifier import CLASSIFIER_MODES
 
 
@@ -40,9 +41,10 @@ def _add_terrain(sub: argparse._SubParsersAction) -> None:
                    help="override a generation parameter, e.g. --set sand_fraction=0.2")
 
     def run(args: argparse.Namespace) -> int:
-        from marstta.envs import generate_terrain, save_preview
+        from marstta.envs import generate_terrain
+        from marstta.viz.terrain_preview import save_preview
 
-        overrides = _parse_assignments(args.set, "--set")
+        overrides = parse_assignments(args.set, "--set")
         terrain = generate_terrain(args.seed, size_m=args.size, resolution=args.resolution,
                                    difficulty=args.difficulty, **overrides)
         terrain.save(args.out)
@@ -72,7 +74,8 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
                    help="run the episodes as Ray tasks (no ADDRESS: a local Ray instance)")
     p.add_argument("--out", default="results", help="results folder (resumed if it exists)")
     p.add_argument("--env", action="append", default=[], metavar="NAME=VALUE",
-                   help="MarsTTAConfig override for every episode, e.g. max_speed_mps=0.2")
+                   help="MarsTTAConfig override for every episode, e.g. goal_tolerance_m=0.8 "
+                        "or 'rover={\"max_speed_mps\": 0.2}'")
     p.add_argument("--plot-seeds", default="", help="seeds whose paths are plotted")
     p.add_argument("--list-agents", action="store_true", help="print the agent names and exit")
 
@@ -80,8 +83,9 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
         from pathlib import Path
 
         from marstta.bench import aggregate, make_specs, parse_seeds, run_benchmark
-        from marstta.bench.report import markdown_table, plot_paths, write_report
-        from marstta.envs.agents import available_agents
+        from marstta.bench.report import markdown_table, write_report
+        from marstta.nav.agents import available_agents
+        from marstta.viz.bench_plots import plot_paths, write_plots
 
         if args.list_agents:
             print("\n".join(available_agents()))
@@ -92,7 +96,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
             raise ValueError(f"unknown agents {unknown}; available: {available_agents()}")
         from marstta.envs.mars_env import MarsTTAConfig
 
-        env = _parse_assignments(args.env, "--env")
+        env = parse_assignments(args.env, "--env")
         if args.classifier is not None:
             env["classifier"] = args.classifier
         # bad settings fail here, not once per episode inside the workers
@@ -102,7 +106,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
                            perception=args.perception, env=env)
         out = Path(args.out)
         records = run_benchmark(specs, out, workers=args.workers, ray_address=args.ray)
-        paths = write_report(records, out)
+        paths = write_report(records, out) + write_plots(records, out)
         for seed in parse_seeds(args.plot_seeds) if args.plot_seeds else []:
             of_seed = [r for r in records if r["spec"]["seed"] == seed]
             if of_seed:
@@ -113,26 +117,6 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
         return 0
 
     p.set_defaults(func=run)
-
-
-def _parse_assignments(items: list[str], flag: str) -> dict:
-    """``["a=1", "b=[1, 2]", "c=x"]`` -> ``{"a": 1, "b": [1, 2], "c": "x"}``.
-
-    Values are read as JSON where they are JSON, else kept as strings; the objects
-    they are passed to validate them.
-    """
-    import json
-
-    out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise ValueError(f"{flag} expects NAME=VALUE, got {item!r}")
-        try:
-            out[name.strip()] = json.loads(value)
-        except ValueError:
-            out[name.strip()] = value
-    return out
 
 
 def build_parser() -> argparse.ArgumentParser:

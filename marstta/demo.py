@@ -23,61 +23,16 @@ from pathlib import Path
 
 import numpy as np
 
-from marstta.envs import generate_terrain, save_preview
+from marstta.envs import generate_terrain
 from marstta.tta import TTAParams, gep_cost, make_classifier, terrain_features
+from marstta.viz.costmaps import save_cost_comparison
+from marstta.viz.terrain_preview import save_preview
 
 #: Size of the demo terrain: a 20 m square at the paper's 0.02 m (1000 x 1000 cells).
 DEMO_SIZE_M = 20.0
 DEMO_RESOLUTION_M = 0.02
 #: The video's map inset shows this far (m) around the rover.
 INSET_HALF_M = 8.0
-
-
-def cost_colormap():
-    """Green (0) -> yellow -> orange (just below 1), red for impassable (1), grey unknown."""
-    from matplotlib.colors import LinearSegmentedColormap
-
-    cmap = LinearSegmentedColormap.from_list(
-        "tta_gep", [(0.0, "#1a9641"), (0.5, "#ffffbf"), (1.0, "#fdae61")])
-    return cmap.with_extremes(over="#d7191c", bad="#808080")
-
-
-def save_cost_comparison(
-    geometry_cost: np.ndarray,
-    gep: np.ndarray,
-    resolution: float,
-    path: Path,
-    title: str = "",
-) -> Path:
-    """Side-by-side picture of two (rows, cols) cost maps in [0, 1] (1 drawn red)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rows, cols = gep.shape
-    extent = (0.0, cols * resolution, 0.0, rows * resolution)
-    fig, axes = plt.subplots(1, 2, figsize=(12, 5.6), constrained_layout=True)
-    cmap = cost_colormap()
-    below_one = float(np.nextafter(np.float32(1.0), np.float32(0.0)))
-    for ax, cost, name in zip(
-        axes, (geometry_cost, gep),
-        ("(a) geometry only", "(b) TTA-GEP: geometry + terrain classes"), strict=True,
-    ):
-        im = ax.imshow(cost, origin="lower", extent=extent, cmap=cmap, vmin=0.0, vmax=below_one,
-                       interpolation="nearest")
-        blocked = float(np.mean(cost >= 1.0)) * 100.0
-        ax.set_title(f"{name}\nimpassable: {blocked:.1f}% of the map")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-    cbar = fig.colorbar(im, ax=axes, shrink=0.85, extend="max")
-    cbar.set_label("traversability cost (red = 1, impassable)")
-    if title:
-        fig.suptitle(title)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
 
 
 def record_episode(path: Path, seed: int, preset: str = "medium",
@@ -91,8 +46,8 @@ def record_episode(path: Path, seed: int, preset: str = "medium",
     import gymnasium as gym
 
     from marstta.assets import terrain_preset
-    from marstta.envs.agents import make_agent
-    from marstta.envs.video import add_inset, cost_image, draw_track, write_video
+    from marstta.nav.agents import make_agent
+    from marstta.viz.video import add_inset, cost_image, draw_track, write_video
 
     env = gym.make("MarsTTA-v0", perception="navcam", classifier=classifier,
                    render_mode="rgb_array", render_width=640, render_height=480)
@@ -106,15 +61,14 @@ def record_episode(path: Path, seed: int, preset: str = "medium",
         step = 0
         while True:
             if step % frame_every == 0:
-                seen = base.perception
+                seen = base.perception.grid
                 # the map within INSET_HALF_M of the rover
                 n = int(INSET_HALF_M / seen.resolution)
-                c = int((track[-1][0] - seen.origin[0]) / seen.resolution)
-                r = int((track[-1][1] - seen.origin[1]) / seen.resolution)
+                r, c = (int(v) for v in seen.world_to_cell(track[-1]))
                 rs, cs = slice(max(0, r - n), r + n), slice(max(0, c - n), c + n)
                 corner = (seen.origin[0] + cs.start * seen.resolution,
                           seen.origin[1] + rs.start * seen.resolution)
-                inset = cost_image(seen.cost[rs, cs], np.isfinite(seen.elevation[rs, cs]))
+                inset = cost_image(seen["cost"][rs, cs], np.isfinite(seen["elevation"][rs, cs]))
                 if nav.path is not None:
                     draw_track(inset, nav.path[:, :2], corner, seen.resolution, (0, 90, 255))
                 draw_track(inset, np.array(track), corner, seen.resolution, (255, 255, 255))
@@ -139,7 +93,7 @@ def run_demo(out_dir: str | Path, seed: int = 3, classifier: str = "learned") ->
     paths."""
     from marstta.assets import terrain_preset
     from marstta.envs import Terrain
-    from marstta.envs.navcam_figures import write_navcam_figures
+    from marstta.viz.navcam_figures import write_navcam_figures
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -150,7 +104,7 @@ def run_demo(out_dir: str | Path, seed: int = 3, classifier: str = "learned") ->
     geometry = gep_cost(features, None, params)
     gep = gep_cost(features, terrain.labels, params)
     title = (f"Terrain seed {seed} ({DEMO_SIZE_M:.0f} m at {DEMO_RESOLUTION_M} m), "
-             f"plane-fit window {params.window} cells, Table 3 thresholds")
+             f"plane-fit window {params.window_m} m, Table 3 thresholds")
     paths = [
         save_preview(terrain, out / "terrain.png"),
         save_cost_comparison(geometry, gep, terrain.resolution, out / "costmap.png", title),

@@ -14,6 +14,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from marstta.core.grid import COST, GridMap
+
 from .astar import plan_astar
 from .costmap import CostMap, get_cost_map
 from .hybrid_astar import plan_hybrid
@@ -61,18 +63,21 @@ def _endpoint(cm: CostMap, name: str, p: np.ndarray) -> None:
         raise ValueError(f"{name} ({p[0]:.3f}, {p[1]:.3f}) m is on an impassable cell")
 
 
-def plan(cost: np.ndarray | CostMap, start: Sequence[float], goal: Sequence[float], *,
-         resolution: float, origin: tuple[float, float] = (0.0, 0.0),
+def plan(cost: np.ndarray | CostMap | GridMap, start: Sequence[float],
+         goal: Sequence[float], *, resolution: float | None = None,
+         origin: tuple[float, float] = (0.0, 0.0),
          planner: str = "hybrid_astar", params: PlannerParams | None = None,
          **options: object) -> PlanResult:
     """Plan from ``start`` (x, y, yaw) to ``goal`` (x, y) or (x, y, yaw) on ``cost``.
 
     Parameters
     ----------
-    cost : (rows, cols) TTA-GEP cost in [0, 1], >= 1 impassable (float), or a
-        :class:`CostMap`. Row along +y, column along +x (``marstta.tta.grid_map``).
+    cost : (rows, cols) TTA-GEP cost in [0, 1], >= 1 impassable (float), a
+        :class:`CostMap`, or a :class:`~marstta.core.grid.GridMap` with a ``cost`` layer.
+        Row along +y, column along +x (``marstta.core.grid``).
     start, goal : world metres and radians.
-    resolution : cell side, metres. origin : world (x, y) of the corner of cell (0, 0).
+    resolution : cell side, metres (an array needs it; a map carries its own).
+    origin : world (x, y) of the corner of cell (0, 0) of an array.
     planner : a name from :func:`available_planners`.
     params : planner parameters; ``options`` override single fields of it.
 
@@ -91,9 +96,13 @@ def plan(cost: np.ndarray | CostMap, start: Sequence[float], goal: Sequence[floa
             raise ValueError(f"unknown planner options {unknown}; PlannerParams fields are "
                              f"{sorted(names)}")
         params = dataclasses.replace(params, **options)  # type: ignore[arg-type]
-    if isinstance(cost, CostMap) and (cost.resolution != resolution
-                                      or cost.origin != tuple(map(float, origin))):
+    if isinstance(cost, GridMap):
+        cost, resolution, origin = cost[COST], cost.resolution, cost.origin
+    if isinstance(cost, CostMap) and resolution is not None and (
+            cost.resolution != resolution or cost.origin != tuple(map(float, origin))):
         raise ValueError("resolution and origin must match those of the CostMap given")
+    if resolution is None and not isinstance(cost, CostMap):
+        raise ValueError("a cost array needs its resolution (m)")
     cm = get_cost_map(cost, resolution, origin)
     s = _pose("start", start, (3,))
     g = _pose("goal", goal, (2, 3))

@@ -23,7 +23,7 @@ import numba
 import numpy as np
 from numba import njit
 
-from marstta.tta.grid_map import cell_to_world
+from marstta.core.grid import cell_to_world
 
 from .costmap import CostMap
 from .heuristics import octile

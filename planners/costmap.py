@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from marstta.tta.validation import finite, grid_array, positive
+from marstta.core.grid import COST, GridMap, world_to_cell
+from marstta.core.validation import finite, grid_array, positive
 
 from .footprint import ObstacleIndex, build_obstacle_index
 from .heuristics import CostToGo, cost_to_go
@@ -100,6 +101,12 @@ class CostMap:
         self._min_passable: float | None = None
         self._heuristics: OrderedDict[tuple[Any, ...], CostToGo] = OrderedDict()
 
+    @classmethod
+    def from_grid(cls, grid: GridMap, layer: str = COST) -> CostMap:
+        """The cost map of ``grid``'s ``layer`` (default ``cost``), its resolution and
+        origin."""
+        return cls(grid[layer], grid.resolution, grid.origin)
+
     @property
     def shape(self) -> tuple[int, int]:
         """(rows, cols)."""
@@ -113,8 +120,7 @@ class CostMap:
 
     def cost_at(self, x: float, y: float) -> float:
         """Cost of the cell under world point (x, y) (which must be inside)."""
-        c = int((x - self.origin[0]) / self.resolution)
-        r = int((y - self.origin[1]) / self.resolution)
+        r, c = world_to_cell((x, y), self.resolution, self.origin)
         return float(self.cost[r, c])
 
     @property
@@ -134,8 +140,8 @@ class CostMap:
                    inscribed_radius_m: float) -> tuple[CostToGo, bool]:
         """Dijkstra heuristic to the goal's coarse cell (cached); returns (it, was_cached)."""
         block = max(1, int(round(cell_m / self.resolution)))
-        gc = int((goal_xy[0] - self.origin[0]) / self.resolution) // block
-        gr = int((goal_xy[1] - self.origin[1]) / self.resolution) // block
+        gr, gc = world_to_cell(goal_xy, self.resolution, self.origin) // block
+        gr, gc = int(gr), int(gc)
         key = (gr, gc, block, cost_weight, inscribed_radius_m)
         if key in self._heuristics:
             self._heuristics.move_to_end(key)

@@ -25,7 +25,7 @@ about two cells at most (one cell's growth plus the cells it touches).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -33,19 +33,18 @@ from numba import njit
 from .distance import edt
 
 
-@dataclass(frozen=True)
-class SpanTable:
+class SpanTable(NamedTuple):
     """Row spans of the footprint on one grid: for yaw bin k and row offset ``dr``
     (``-rows_half .. rows_half``), columns ``c0[k, dr + rows_half] .. c1[...]`` around
-    the centre cell are covered (``c0 > c1``: none)."""
+    the centre cell are covered (``c0 > c1``: none). ``c0``, ``c1`` (yaw bins,
+    2 rows_half + 1) int32, in cells."""
 
     c0: np.ndarray
     c1: np.ndarray
     rows_half: int
 
 
-@dataclass(frozen=True)
-class ObstacleIndex:
+class ObstacleIndex(NamedTuple):
     """Precomputed obstacle structures of one cost map.
 
     ``next_col`` (rows, cols + 1) int16 or int32: the first impassable column at or after
@@ -229,34 +228,46 @@ def _disc_clear(x: float, y: float, r: float, resolution: float, ox: float, oy: 
     return free_radius[int(v) // block, int(u) // block] > r
 
 
+class Footprint(NamedTuple):
+    """The rover's footprint on one map: ``radius`` the circumscribed radius, metres;
+    ``disc_offset`` and ``disc_radius`` the two covering discs of :func:`disc_cover`,
+    metres; ``obstacles`` the map's :class:`ObstacleIndex`; ``fine`` and ``coarse`` the
+    :func:`span_table` of the map grid and of the coarse grid of ``obstacles.block``
+    cells."""
+
+    radius: float
+    disc_offset: float
+    disc_radius: float
+    obstacles: ObstacleIndex
+    fine: SpanTable
+    coarse: SpanTable
+
+
 @njit(cache=True, inline="always")
-def footprint_collides(x: float, y: float, yaw: float, resolution: float, ox: float, oy: float,
-                       radius: float, disc_offset: float, disc_radius: float,
-                       next_col: np.ndarray, coarse_next: np.ndarray,
-                       free_radius: np.ndarray, block: int,
-                       f0: np.ndarray, f1: np.ndarray, f_half: int,
-                       k0: np.ndarray, k1: np.ndarray, k_half: int) -> bool:
-    """True when the footprint at pose (x, y, yaw), metres and radians, may touch an
-    impassable cell or leave the map. ``radius`` is the circumscribed radius,
-    ``disc_offset`` and ``disc_radius`` the two covering discs of :func:`disc_cover`;
-    (f0, f1, f_half) and (k0, k1, k_half) the span tables of the map and coarse grids."""
+def footprint_collides(x: float, y: float, yaw: float, res: float, ox: float, oy: float,
+                       fp: Footprint) -> bool:
+    """True when the footprint ``fp`` at pose (x, y, yaw), metres and radians, may touch
+    an impassable cell or leave the map of ``fp.obstacles``, whose cells are ``res``
+    metres with cell (0, 0) at (ox, oy)."""
+    ob, fine, coarse = fp.obstacles, fp.fine, fp.coarse
+    next_col, free_radius, block = ob.next_col, ob.free_radius_m, ob.block
     rows, cols = next_col.shape[0], next_col.shape[1] - 1
-    u, v = (x - ox) / resolution, (y - oy) / resolution
+    u, v = (x - ox) / res, (y - oy) / res
     if u < 0.0 or v < 0.0 or u >= cols or v >= rows:
         return True
     ci, cj = int(v), int(u)
     bi, bj = ci // block, cj // block
-    if free_radius[bi, bj] > radius:
+    if free_radius[bi, bj] > fp.radius:
         return False
     if next_col[ci, cj] == cj:
         return True
-    ax, ay = disc_offset * math.cos(yaw), disc_offset * math.sin(yaw)
-    if (_disc_clear(x + ax, y + ay, disc_radius, resolution, ox, oy, free_radius, block,
-                    rows, cols)
-            and _disc_clear(x - ax, y - ay, disc_radius, resolution, ox, oy, free_radius,
-                            block, rows, cols)):
+    ax, ay = fp.disc_offset * math.cos(yaw), fp.disc_offset * math.sin(yaw)
+    r = fp.disc_radius
+    if (_disc_clear(x + ax, y + ay, r, res, ox, oy, free_radius, block, rows, cols)
+            and _disc_clear(x - ax, y - ay, r, res, ox, oy, free_radius, block, rows, cols)):
         return False
-    n_yaw = f0.shape[0]
+    n_yaw = fine.c0.shape[0]
     k = int(round(yaw * (n_yaw / (2.0 * math.pi)))) % n_yaw
-    return _table_hits(next_col, coarse_next, block, f0, f1, f_half, k0, k1, k_half, k, ci, cj,
+    return _table_hits(next_col, ob.coarse_next, block, fine.c0, fine.c1,
+                       fine.rows_half, coarse.c0, coarse.c1, coarse.rows_half, k, ci, cj,
                        bi, bj)

@@ -33,13 +33,14 @@ from numba import njit
 
 from .costmap import CostMap
 from .dubins import WORDS, dubins_samples, dubins_shortest, dubins_walker, walk_pose
-from .footprint import SpanTable, disc_cover, footprint_collides, span_table
+from .footprint import Footprint, SpanTable, disc_cover, footprint_collides, span_table
 from .heap import heap_grow, heap_new, heap_pop, heap_push
 from .heuristics import angle_between, octile, turn_bound
 from .metrics import path_cost, path_length
 from .motion import Primitives, build_primitives
 from .params import PlannerParams
 from .result import NO_PATH, OK, STATUSES, TIMEOUT, PlanResult
+from .search_types import Heuristic, MapGrid, Motion, Query, SearchOutcome, SearchSettings
 
 _TILE_BITS = 3  # the closed set pages tiles of 8 x 8 bins (all headings)
 _TILE = 1 << _TILE_BITS
@@ -91,32 +92,32 @@ def _grow(a: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _heuristic(x: float, y: float, yaw: float, goal: tuple, res: float, ox: float,
+def _heuristic(x: float, y: float, yaw: float, q: Query, res: float, ox: float,
                oy: float, hdist: np.ndarray, hblock: int, hcell: float,
                turn_cost: float) -> float:
     """``max(octile, grid Dijkstra)`` for the terrain part of g plus ``turn_cost``
-    (per radian) times :func:`turn_bound` for its steering part; ``goal`` is
-    ``(gx, gy, gyaw, has_gyaw, tol_pos, tol_yaw)``."""
+    (per radian) times :func:`turn_bound` for its steering part, toward the goal of
+    ``q``; ``hdist``, ``hblock``, ``hcell`` those of :class:`.search_types.Heuristic`."""
     i = int((y - oy) / res) // hblock
     j = int((x - ox) / res) // hblock
     d = hdist[i, j]
     if not np.isfinite(d):
         return np.inf
-    gx, gy = goal[0], goal[1]
+    gx, gy = q.goal_x, q.goal_y
     h = max(octile(x - gx, y - gy), d - hcell)
     if turn_cost > 0.0:
-        h += turn_cost * turn_bound(x, y, yaw, gx, gy, goal[2], goal[3], goal[4], goal[5])
+        h += turn_cost * turn_bound(x, y, yaw, gx, gy, q.goal_yaw, q.has_goal_yaw, q.tol_pos,
+                                    q.tol_yaw)
     return h
 
 
 @njit(cache=True, _nrt=False)
-def _collides(x: float, y: float, yaw: float, fp: tuple) -> bool:
-    """:func:`footprint_collides` with its map arguments bundled in ``fp``. Compiled
-    without numba's reference counting (``_nrt=False``: it allocates nothing), so that
-    a call costs no atomic increments of the seven arrays in ``fp``."""
-    return footprint_collides(x, y, yaw, fp[0], fp[1], fp[2], fp[3], fp[4], fp[5], fp[6],
-                              fp[7], fp[8], fp[9], fp[10], fp[11], fp[12], fp[13], fp[14],
-                              fp[15])
+def _collides(x: float, y: float, yaw: float, res: float, ox: float, oy: float,
+              fp: Footprint) -> bool:
+    """:func:`footprint_collides`, compiled without numba's reference counting
+    (``_nrt=False``: it allocates nothing), so that a call costs no atomic increments of
+    the arrays in ``fp``."""
+    return footprint_collides(x, y, yaw, res, ox, oy, fp)
 
 
 @njit(cache=True, inline="always")
@@ -132,7 +133,7 @@ def _cell_cost(x: float, y: float, cost: np.ndarray, res: float, ox: float, oy: 
 def score_shot(x: float, y: float, yaw: float, steer_parent: float, gx: float, gy: float,
                gyaw: float, rho: float, max_steer: float, step: float, sample_ds: float,
                check_every: int, cost: np.ndarray, res: float, ox: float, oy: float,
-               fp: tuple, cost_weight: float, steer_weight: float,
+               fp: Footprint, cost_weight: float, steer_weight: float,
                steer_change_weight: float, budget: float
                ) -> tuple[bool, float, int, float, float, float]:
     """Cost of the shortest Dubins path from (x, y, yaw) to the goal, scored like the
@@ -162,7 +163,8 @@ def score_shot(x: float, y: float, yaw: float, steer_parent: float, gx: float, g
     stride = check_every * _SHOT_STRIDE
     for i in range(stride, n, stride):
         px, py, pyaw = walk_pose(walker, w, l0, l1, l2, rho, total * i / n)
-        if _cell_cost(px, py, cost, res, ox, oy) >= 1.0 or _collides(px, py, pyaw, fp):
+        if (_cell_cost(px, py, cost, res, ox, oy) >= 1.0
+                or _collides(px, py, pyaw, res, ox, oy, fp)):
             return False, 0.0, -1, 0.0, 0.0, 0.0
     for i in range(1, n + 1):
         px, py, pyaw = walk_pose(walker, w, l0, l1, l2, rho, total * i / n)
@@ -173,30 +175,18 @@ def score_shot(x: float, y: float, yaw: float, steer_parent: float, gx: float, g
         if acc > budget:
             return False, 0.0, -1, 0.0, 0.0, 0.0
         if ((i == n or (i % check_every == 0 and i % stride != 0))
-                and _collides(px, py, pyaw, fp)):
+                and _collides(px, py, pyaw, res, ox, oy, fp)):
             return False, 0.0, -1, 0.0, 0.0, 0.0
     return True, acc, w, l0, l1, l2
 
 
 @njit(cache=True)
-def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
-           has_gyaw: bool, tol_pos: float, tol_yaw: float,
-           prim_samples: np.ndarray, prim_check: np.ndarray, prim_steer: np.ndarray,
-           prim_steer_cost: np.ndarray, prim_dir: np.ndarray, step: float, sample_ds: float,
-           check_every: int,
-           cost: np.ndarray, res: float, ox: float, oy: float, fp: tuple,
-           hdist: np.ndarray, hblock: int, hcell: float, h_weight: float, turn_cost: float,
-           bin_size: float, n_headings: int,
-           cost_weight: float, steer_weight: float, steer_change_weight: float,
-           reverse_weight: float, rho: float, max_steer: float,
-           analytic_every: int, analytic_max_dist: float,
-           max_expansions: int, max_time_s: float, node_capacity: int, page_capacity: int):
-    """The search loop. Returns ``(status, end_node, shot_word, l0, l1, l2, expansions,
-    node_x, node_y, node_yaw, node_parent, node_prim)``; the path is the chain of
-    parents of ``end_node`` (primitive ``node_prim`` from its parent) followed by the
-    Dubins shot when ``shot_word >= 0``. On timeout ``end_node`` is the expanded node
-    closest to the goal by the heuristic. ``max_time_s`` counts from the loop's start
-    (not the JIT compilation).
+def search(q: Query, motion: Motion, grid: MapGrid, fp: Footprint, heur: Heuristic,
+           s: SearchSettings) -> SearchOutcome:
+    """The search loop. The path is the chain of parents of ``end_node`` (primitive
+    ``node_prim`` from its parent) followed by the Dubins shot when ``shot_word >= 0``.
+    On timeout ``end_node`` is the expanded node closest to the goal by the heuristic.
+    ``s.max_time_s`` counts from the loop's start (not the JIT compilation).
 
     A node is one row of ``nodes`` (x, y, yaw in [0, 2 pi), g, f) and of ``links``
     (parent, primitive), so that a pop or an update touches one cache line of each.
@@ -206,33 +196,43 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
     neighbouring tile, are looked up without hashing and mostly in cache."""
     with numba.objmode(t_start="float64"):
         t_start = time.perf_counter()
+    # the fields the loop reads, as locals: arrays read here once make no reference
+    # counts in the loop
+    sx, sy, syaw = q.x, q.y, q.yaw
+    gx, gy, gyaw, has_gyaw = q.goal_x, q.goal_y, q.goal_yaw, q.has_goal_yaw
+    prim_samples, prim_check, prim_steer = motion.samples, motion.check, motion.steer
+    prim_steer_cost, prim_dir = motion.steer_cost, motion.direction
+    step, sample_ds = motion.step, motion.sample_ds
+    cost, res, ox, oy = grid.cost, grid.res, grid.ox, grid.oy
+    radius, free_rad, fblock = fp.radius, fp.obstacles.free_radius_m, fp.obstacles.block
+    hdist, hblock, hcell, h_weight = heur.dist, heur.block, heur.cell_m, heur.weight
+    n_headings, cost_weight = s.n_headings, s.cost_weight
+    steer_change_weight = s.steer_change_weight
     n_prims, n_samples = prim_samples.shape[0], prim_samples.shape[1]
     rows, cols = cost.shape
-    radius, free_rad, fblock = fp[3], fp[8], fp[9]
-    inv_res, inv_bin = 1.0 / res, 1.0 / bin_size
+    inv_res, inv_bin = 1.0 / res, 1.0 / s.bin_size
     prim_cells = prim_samples[:, :, :2] * inv_res  # sample offsets in cells
     reach = 1.0 + step * inv_res  # cells: no sample lies farther from its parent
     two_pi = 2.0 * math.pi
-    cap = node_capacity  # rows, and pages below: np.empty, touched only as used
+    cap = s.node_capacity  # rows, and pages below: np.empty, touched only as used
     nodes = np.empty((cap, 5))
     links = np.empty((cap, 2), dtype=np.int64)
     nclosed = np.empty(cap, dtype=np.bool_)
-    bins_x = int(cost.shape[1] * res / bin_size) + 1
-    bins_y = int(cost.shape[0] * res / bin_size) + 1
+    bins_x = int(cost.shape[1] * res / s.bin_size) + 1
+    bins_y = int(cost.shape[0] * res / s.bin_size) + 1
     tiles_x = (bins_x + _TILE - 1) >> _TILE_BITS
     pages = np.full(tiles_x * ((bins_y + _TILE - 1) >> _TILE_BITS), -1, dtype=np.int32)
-    pool = np.empty(page_capacity * _TILE * _TILE * n_headings, dtype=np.int32)
+    pool = np.empty(s.page_capacity * _TILE * _TILE * n_headings, dtype=np.int32)
     n_pages = 0
     heap = heap_new(cap)
     size = 0
     dyaw_bin = two_pi / n_headings
 
-    goal = (gx, gy, gyaw, has_gyaw, tol_pos, tol_yaw)
-    h0 = h_weight * _heuristic(sx, sy, syaw, goal, res, ox, oy, hdist, hblock, hcell,
-                               turn_cost)
+    h0 = h_weight * _heuristic(sx, sy, syaw, q, res, ox, oy, hdist, hblock, hcell,
+                               heur.turn_cost)
     if not np.isfinite(h0):
-        e = np.empty(0)
-        return NO_PATH, -1, -1, 0.0, 0.0, 0.0, 0, e, e, e, links[:0, 0], links[:0, 1]
+        e, ei = np.empty(0), np.empty(0, dtype=np.int64)
+        return SearchOutcome(NO_PATH, -1, -1, 0.0, 0.0, 0.0, 0, e, e, e, ei, ei)
     nodes[0, 0], nodes[0, 1], nodes[0, 2], nodes[0, 3], nodes[0, 4] = sx, sy, syaw, 0.0, h0
     links[0, 0], links[0, 1] = -1, -1
     nclosed[0] = False
@@ -281,29 +281,29 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
             expansions += 1
             x, y, yaw, g = nodes[item, 0], nodes[item, 1], nodes[item, 2], nodes[item, 3]
             dist = math.sqrt((x - gx) ** 2 + (y - gy) ** 2)
-            if dist <= tol_pos and (
-                    not has_gyaw or angle_between(yaw, gyaw) <= tol_yaw):
+            if dist <= q.tol_pos and (
+                    not has_gyaw or angle_between(yaw, gyaw) <= q.tol_yaw):
                 status, end_node, shot_w = OK, item, -1
                 break
             hh = nodes[item, 4] - g
             if hh < best_h:
                 best_h, best_node = hh, item
-            if expansions >= max_expansions:
+            if expansions >= s.max_expansions:
                 status, end_node = TIMEOUT, best_node
                 break
             if expansions % _TIME_CHECK_EVERY == 0:
                 with numba.objmode(now="float64"):
                     now = time.perf_counter()
-                if now - t_start > max_time_s:
+                if now - t_start > s.max_time_s:
                     status, end_node = TIMEOUT, best_node
                     break
             steer_parent = prim_steer[links[item, 1]] if links[item, 1] >= 0 else 0.0
-            if dist <= analytic_max_dist and (expansions - 1) % analytic_every == 0:
+            if dist <= s.analytic_max_dist and (expansions - 1) % s.analytic_every == 0:
                 target_yaw = gyaw if has_gyaw else math.atan2(gy - y, gx - x)
                 ok, c_shot, w, l0, l1, l2 = score_shot(
-                    x, y, yaw, steer_parent, gx, gy, target_yaw, rho, max_steer, step, sample_ds,
-                    check_every, cost, res, ox, oy, fp, cost_weight, steer_weight,
-                    steer_change_weight, best_shot - g)
+                    x, y, yaw, steer_parent, gx, gy, target_yaw, s.rho, s.max_steer, step,
+                    sample_ds, motion.check_every, cost, res, ox, oy, fp, cost_weight,
+                    s.steer_weight, steer_change_weight, best_shot - g)
                 if ok and g + c_shot < best_shot:
                     best_shot = g + c_shot
                     shot_node, shot_w, shot_l0, shot_l1, shot_l2 = item, w, l0, l1, l2
@@ -328,7 +328,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 heading = int(round(pyaw / dyaw_bin)) % n_headings
                 j = _bin_slot(pages, bx, by, heading, tiles_x, n_headings)
                 node = pool[j] if j >= 0 else -1
-                scale = reverse_weight if prim_dir[p] < 0.0 else 1.0
+                scale = s.reverse_weight if prim_dir[p] < 0.0 else 1.0
                 steer_edge = prim_steer_cost[p] + steer_change_weight * abs(prim_steer[p]
                                                                             - steer_parent)
                 if node >= 0 and (nclosed[node] or g + (n_samples * sample_ds * scale
@@ -338,7 +338,8 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 # and then the sweep is not needed
                 ci, cj = int((py - oy) * inv_res), int((px - ox) * inv_res)
                 if (free_rad[ci // fblock, cj // fblock] <= radius
-                        and _collides(px, py, yaw + prim_samples[p, last, 2], fp)):
+                        and _collides(px, py, yaw + prim_samples[p, last, 2], res, ox,
+                                      oy, fp)):
                     continue
                 acc = 0.0  # sum of the GEP costs under the samples
                 valid = True
@@ -359,7 +360,7 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                             and free_rad[ci // fblock, cj // fblock] <= radius):
                         dx, dy = prim_samples[p, i, 0], prim_samples[p, i, 1]
                         if _collides(x + c0 * dx - s0 * dy, y + s0 * dx + c0 * dy,
-                                     yaw + prim_samples[p, i, 2], fp):
+                                     yaw + prim_samples[p, i, 2], res, ox, oy, fp):
                             valid = False
                             break
                 if not valid:
@@ -367,8 +368,8 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
                 gc = g + ((n_samples + cost_weight * acc) * sample_ds * scale + steer_edge)
                 if node >= 0 and gc >= nodes[node, 3] - _EPS:
                     continue
-                hc = h_weight * _heuristic(px, py, pyaw, goal, res, ox, oy, hdist, hblock, hcell,
-                                           turn_cost)
+                hc = h_weight * _heuristic(px, py, pyaw, q, res, ox, oy, hdist, hblock, hcell,
+                                           heur.turn_cost)
                 if not np.isfinite(hc):
                     continue
                 if node < 0:
@@ -387,9 +388,10 @@ def search(sx: float, sy: float, syaw: float, gx: float, gy: float, gyaw: float,
         status, end_node = OK, shot_node  # open list drained with a shot queued
     if status != OK:
         shot_w = -1
-    return (status, end_node, shot_w, shot_l0, shot_l1, shot_l2, expansions,
-            nodes[:n_nodes, 0].copy(), nodes[:n_nodes, 1].copy(), nodes[:n_nodes, 2].copy(),
-            links[:n_nodes, 0].copy(), links[:n_nodes, 1].copy())
+    return SearchOutcome(status, end_node, shot_w, shot_l0, shot_l1, shot_l2, expansions,
+                         nodes[:n_nodes, 0].copy(), nodes[:n_nodes, 1].copy(),
+                         nodes[:n_nodes, 2].copy(), links[:n_nodes, 0].copy(),
+                         links[:n_nodes, 1].copy())
 
 
 @njit(cache=True)
@@ -420,11 +422,11 @@ def _tables(params: PlannerParams, resolution: float, block: int) -> tuple[SpanT
             span_table(half_len, half_wid, block * resolution, n))
 
 
-def _poses(nodes: tuple[np.ndarray, ...], end: int, prims: Primitives) -> np.ndarray:
-    """Output poses (N, 3) of the node chain ending at ``end``: the start pose, then the
-    checked samples of every primitive."""
-    nx, ny, nyaw, npar, nprim = nodes
-    chain = _chain(npar, end)
+def _poses(out: SearchOutcome, prims: Primitives) -> np.ndarray:
+    """Output poses (N, 3) of the node chain ending at ``out.end_node``: the start pose,
+    then the checked samples of every primitive."""
+    nx, ny, nyaw, nprim = out.node_x, out.node_y, out.node_yaw, out.node_prim
+    chain = _chain(out.node_parent, out.end_node)
     par, kid = chain[:-1], chain[1:]
     local = prims.samples[nprim[kid]][:, prims.check]  # (K, m, 3)
     c, s = np.cos(nyaw[par])[:, None], np.sin(nyaw[par])[:, None]
@@ -444,10 +446,9 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
     res, (ox, oy) = cm.resolution, cm.origin
     obst = cm.obstacles(params.footprint_cell_m)
     fine, coarse = _tables(params, res, obst.block)
-    fp = (res, ox, oy, params.footprint_radius_m, *disc_cover(*params.footprint_half_m),
-          obst.next_col, obst.coarse_next,
-          obst.free_radius_m, obst.block, fine.c0, fine.c1, fine.rows_half,
-          coarse.c0, coarse.c1, coarse.rows_half)
+    grid = MapGrid(cm.cost, res, ox, oy)
+    fp = Footprint(params.footprint_radius_m, *disc_cover(*params.footprint_half_m), obst,
+                   fine, coarse)
     t1 = time.perf_counter()
     info: dict[str, float] = {"prepare_s": t1 - t0}
 
@@ -455,10 +456,10 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
         return PlanResult(status, np.zeros((0, 3)), 0.0, 0.0, 0, time.perf_counter() - t0,
                           "hybrid_astar", message, info)
 
-    if footprint_collides(start[0], start[1], start[2], *fp):
+    if footprint_collides(start[0], start[1], start[2], res, ox, oy, fp):
         return _fail("the footprint at the start pose touches an impassable cell or the "
                      "map edge")
-    if has_goal_yaw and footprint_collides(goal[0], goal[1], goal[2], *fp):
+    if has_goal_yaw and footprint_collides(goal[0], goal[1], goal[2], res, ox, oy, fp):
         return _fail("the footprint at the goal pose touches an impassable cell or the "
                      "map edge")
     h, cached = cm.cost_to_go((goal[0], goal[1]), cell_m=params.heuristic_cell_m,
@@ -469,18 +470,20 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
     prims = _primitives(params)
     check_every = max(1, int(params.collision_step_m / prims.sample_ds + 1e-9))
     out = search(
-        start[0], start[1], start[2], goal[0], goal[1], goal[2], has_goal_yaw,
-        params.goal_tolerance_m, math.radians(params.goal_tolerance_yaw_deg),
-        prims.samples, prims.check, prims.steer, prims.steer_cost, prims.direction,
-        prims.length_m,
-        prims.sample_ds, check_every, cm.cost, res, ox, oy, fp, h.dist, h.block, h.cell_m,
-        params.heuristic_weight, params.min_turn_cost_per_rad, params.bin_size_m,
-        params.num_headings, params.cost_weight,
-        params.steer_weight, params.steer_change_weight, params.reverse_weight,
-        params.min_turn_radius_m, params.max_steer_rad, params.analytic_every,
-        params.analytic_max_dist_m, params.max_expansions, max(params.max_time_s - (t2 - t0), 0.0),
-        NODE_CAPACITY, PAGE_CAPACITY)
-    status, end, word, l0, l1, l2, expansions = out[:7]
+        Query(start[0], start[1], start[2], goal[0], goal[1], goal[2], has_goal_yaw,
+              params.goal_tolerance_m, math.radians(params.goal_tolerance_yaw_deg)),
+        Motion(prims.samples, prims.check, prims.steer, prims.steer_cost, prims.direction,
+               prims.length_m, prims.sample_ds, check_every),
+        grid, fp,
+        Heuristic(h.dist, h.block, h.cell_m, params.heuristic_weight,
+                  params.min_turn_cost_per_rad),
+        SearchSettings(params.bin_size_m, params.num_headings, params.cost_weight,
+                       params.steer_weight, params.steer_change_weight,
+                       params.reverse_weight, params.min_turn_radius_m, params.max_steer_rad,
+                       params.analytic_every, params.analytic_max_dist_m,
+                       params.max_expansions, max(params.max_time_s - (t2 - t0), 0.0),
+                       NODE_CAPACITY, PAGE_CAPACITY))
+    status, word, expansions = out.status, out.shot_word, out.expansions
     info["search_s"] = time.perf_counter() - t2
     info["search_cpu_s"] = time.thread_time() - cpu2
     if status == NO_PATH:
@@ -488,9 +491,10 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
                   "the goal is not connected to the start (grid heuristic)")
         r.expansions = expansions
         return r
-    poses = _poses(out[7:], end, prims)
+    poses = _poses(out, prims)
     if word >= 0:
         # the shot's poses are exactly the samples its footprint was checked at
+        l0, l1, l2 = out.shot_l0, out.shot_l1, out.shot_l2
         n = max(1, int(math.ceil((l0 + l1 + l2) / prims.sample_ds)))
         shot = dubins_samples(*poses[-1], word, l0, l1, l2, params.min_turn_radius_m, n)
         i = np.arange(1, n + 1)

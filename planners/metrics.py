@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from marstta.core.grid import world_to_cell
+
 
 def path_length(poses: np.ndarray) -> float:
     """Polyline length of the (N, >=2) poses, metres."""
@@ -29,8 +31,7 @@ def resample(poses: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray,
 def sample_cost(cost: np.ndarray, xy: np.ndarray, resolution: float,
                 origin: tuple[float, float]) -> np.ndarray:
     """Cost (M,) of the cells under the world points xy (M, 2); 1 outside the map."""
-    col = np.floor((xy[:, 0] - origin[0]) / resolution).astype(np.int64)
-    row = np.floor((xy[:, 1] - origin[1]) / resolution).astype(np.int64)
+    row, col = world_to_cell(xy, resolution, origin).T
     inside = (row >= 0) & (col >= 0) & (row < cost.shape[0]) & (col < cost.shape[1])
     out = np.ones(xy.shape[0], dtype=np.float64)
     out[inside] = cost[row[inside], col[inside]]

@@ -69,7 +69,7 @@ def build_primitives(params: PlannerParams) -> Primitives:
     steer, curv, dirs, samples = [], [], [], []
     for d in directions:
         for phi in steer_fwd:
-            k = math.tan(phi) / params.rover_length_m
+            k = params.rover.curvature(phi)
             steer.append(phi)
             curv.append(k)
             dirs.append(d)

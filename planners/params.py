@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-from marstta.tta.validation import integer_at_least, non_negative, positive
+from marstta.core.rover import RoverSpec
+from marstta.core.validation import integer_at_least, non_negative, positive
 
 
 @dataclass(frozen=True)
@@ -17,9 +18,8 @@ class PlannerParams:
     =============================  ========  ================================================
     field                          default   meaning
     =============================  ========  ================================================
-    ``rover_length_m``             1.5       L of equation 16, also the footprint length
-    ``rover_width_m``              1.0       footprint width (the paper gives none)
-    ``min_turn_radius_m``          5.0       R_mr of equation 16
+    ``rover``                      RoverSpec L of equation 16 (also the footprint length), the
+                                             footprint width, and R_mr of equation 16
     ``footprint_padding_m``        0.0       extra clearance added on every side
     =============================  ========  ================================================
 
@@ -47,7 +47,7 @@ class PlannerParams:
     ``reverse_weight``             2.0       multiplier on the cost of reversing
     ``bin_size_m``                 0.2       side of the (x, y) bins of the closed set
     ``collision_step_m``           0.25      spacing of footprint checks and output poses
-                                             (at most); the rover is 1.5 m long, so the
+                                             (at most); the default rover is 1.5 m long, so
                                              checked footprints overlap and cover the sweep
     ``cost_sample_m``              0.05      spacing of the terrain-cost samples along a
                                              primitive (the swept cost of equation 15)
@@ -68,9 +68,7 @@ class PlannerParams:
     Classical A* uses ``cost_weight``, ``max_expansions`` and ``max_time_s`` only.
     """
 
-    rover_length_m: float = 1.5
-    rover_width_m: float = 1.0
-    min_turn_radius_m: float = 5.0
+    rover: RoverSpec = field(default_factory=RoverSpec)
     footprint_padding_m: float = 0.0
     cost_weight: float = 1.0
     steer_weight: float = 0.5
@@ -94,9 +92,8 @@ class PlannerParams:
     max_time_s: float = 5.0
 
     def __post_init__(self) -> None:
-        positive("rover_length_m", self.rover_length_m)
-        positive("rover_width_m", self.rover_width_m)
-        positive("min_turn_radius_m", self.min_turn_radius_m)
+        if not isinstance(self.rover, RoverSpec):
+            raise ValueError(f"rover must be a RoverSpec, got {type(self.rover).__name__}")
         non_negative("footprint_padding_m", self.footprint_padding_m)
         non_negative("cost_weight", self.cost_weight)
         non_negative("steer_weight", self.steer_weight)
@@ -127,20 +124,20 @@ class PlannerParams:
         positive("max_time_s", self.max_time_s)
         if self.step_m < math.hypot(self.bin_size_m, self.bin_size_m):
             raise ValueError(
-                f"the primitive length {self.step_m:.3f} m (= min_turn_radius_m * 2 pi / "
+                f"the primitive length {self.step_m:.3f} m (= rover.min_turn_radius_m * 2 pi / "
                 f"num_headings) must exceed the bin diagonal {math.sqrt(2) * self.bin_size_m:.3f}"
                 f" m so that every child leaves its parent's bin; lower bin_size_m or "
                 f"num_headings")
 
     @property
-    def max_steer_rad(self) -> float:
-        """theta_ma of equation 16: ``atan(L / R_mr)``, radians."""
-        return math.atan(self.rover_length_m / self.min_turn_radius_m)
+    def min_turn_radius_m(self) -> float:
+        """R_mr of equation 16 (the rover's), metres."""
+        return self.rover.min_turn_radius_m
 
     @property
-    def max_curvature(self) -> float:
-        """1 / R_mr, 1/m."""
-        return 1.0 / self.min_turn_radius_m
+    def max_steer_rad(self) -> float:
+        """theta_ma of equation 16 (the rover's), radians."""
+        return self.rover.max_steer_rad
 
     @property
     def min_turn_cost_per_rad(self) -> float:
@@ -160,8 +157,8 @@ class PlannerParams:
     @property
     def footprint_half_m(self) -> tuple[float, float]:
         """Half length and half width of the padded footprint rectangle, metres."""
-        return (self.rover_length_m / 2 + self.footprint_padding_m,
-                self.rover_width_m / 2 + self.footprint_padding_m)
+        return (self.rover.length_m / 2 + self.footprint_padding_m,
+                self.rover.width_m / 2 + self.footprint_padding_m)
 
     @property
     def footprint_radius_m(self) -> float:
@@ -171,4 +168,4 @@ class PlannerParams:
     @property
     def inscribed_radius_m(self) -> float:
         """Inscribed radius of the padded footprint rectangle, metres."""
-        return min(self.rover_length_m, self.rover_width_m) / 2 + self.footprint_padding_m
+        return min(self.rover.length_m, self.rover.width_m) / 2 + self.footprint_padding_m

@@ -6,17 +6,19 @@ length ``ds`` on a cell of cost ``c`` with curvature ``k`` the rover drives at
     v = v_max * (1 - cost_slowdown * c) * (1 - steer_slowdown * min(|k| R_mr, 1))
 
 and a heading change sharper than the turning circle allows (the corners of an A* path)
-is made as a point turn at ``point_turn_rate_rad_s``. Defaults are of a Mars rover's
-order (Zhurong and Curiosity drive at a few cm/s).
+is made as a point turn at ``point_turn_rate_rad_s``. R_mr is the ``rover``'s; the speeds
+are of a Mars rover's order (Zhurong and Curiosity drive at a few cm/s), slower than the
+simulated rover's top speed (:attr:`RoverSpec.max_speed_mps`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from marstta.tta.validation import positive, unit_interval
+from marstta.core.rover import RoverSpec
+from marstta.core.validation import positive, unit_interval
 
 from .metrics import resample, sample_cost
 
@@ -25,10 +27,10 @@ from .metrics import resample, sample_cost
 class SpeedModel:
     """Speeds of the traverse-time model; see the module docstring."""
 
+    rover: RoverSpec = field(default_factory=RoverSpec)
     max_speed_m_s: float = 0.04
     cost_slowdown: float = 0.7
     steer_slowdown: float = 0.3
-    min_turn_radius_m: float = 5.0
     point_turn_rate_rad_s: float = 0.05
 
     def __post_init__(self) -> None:
@@ -37,7 +39,6 @@ class SpeedModel:
             raise ValueError("cost_slowdown must be < 1 (the rover must move on cost < 1)")
         if unit_interval("steer_slowdown", self.steer_slowdown) >= 1.0:
             raise ValueError("steer_slowdown must be < 1")
-        positive("min_turn_radius_m", self.min_turn_radius_m)
         positive("point_turn_rate_rad_s", self.point_turn_rate_rad_s)
 
 
@@ -59,7 +60,7 @@ def traverse_time(poses: np.ndarray, cost: np.ndarray, resolution: float,
     turn = np.abs(np.angle(np.exp(1j * np.diff(heading))))
     # heading change at each interior vertex, shared by its two segments
     arc = 0.5 * (ds[:-1] + ds[1:])
-    drivable = arc / model.min_turn_radius_m
+    drivable = arc / model.rover.min_turn_radius_m
     curvature = np.zeros_like(ds)
     k_vertex = np.minimum(turn, drivable) / np.maximum(arc, 1e-12)
     curvature[:-1] = np.maximum(curvature[:-1], k_vertex)
@@ -70,5 +71,5 @@ def traverse_time(poses: np.ndarray, cost: np.ndarray, resolution: float,
     c = sample_cost(cost, mid, resolution, origin)
     v = (model.max_speed_m_s * (1.0 - model.cost_slowdown * np.clip(c, 0.0, 1.0))
          * (1.0 - model.steer_slowdown
-            * np.minimum(curvature[seg] * model.min_turn_radius_m, 1.0)))
+            * np.minimum(curvature[seg] * model.rover.min_turn_radius_m, 1.0)))
     return float((piece / v).sum() + point_turn / model.point_turn_rate_rad_s)

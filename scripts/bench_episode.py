@@ -19,7 +19,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 from benchmd import machine_line, write_section  # noqa: E402
 
 from marstta.bench import EpisodeSpec, parse_seeds  # noqa: E402
-from marstta.envs.rollout import run_episode  # noqa: E402
+from marstta.bench.episode import run_episode  # noqa: E402
 
 TASK = {"goal_distance_min_m": 24.0, "goal_distance_max_m": 26.0}
 TARGETS_S = {"ground_truth": 60.0, "navcam": 300.0}

@@ -34,13 +34,13 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 from benchmd import machine_line, write_section  # noqa: E402
 
+from marstta.core.rover import RoverSpec  # noqa: E402
 from marstta.envs import Terrain, build_scene, terrain_texture  # noqa: E402
 from marstta.envs.navcam import NavcamParams, NavcamRenderer, set_rover_pose  # noqa: E402
 from marstta.envs.navcam_mapper import NavcamMapperParams  # noqa: E402
-from marstta.envs.rover import GEOMETRY  # noqa: E402
 from marstta.envs.scene import SceneSettings  # noqa: E402
-from marstta.envs.stereo import compute_disparity, reproject, to_world  # noqa: E402
 from marstta.tta import MapFusion  # noqa: E402
+from marstta.tta.stereo import compute_disparity, reproject, to_world  # noqa: E402
 
 PRESET = Path(__file__).resolve().parent.parent / "assets" / "terrains" / "medium.npz"
 RINGS = ((0.0, 2.0), (2.0, 5.0), (5.0, 10.0), (0.0, 5.0))  # the last: the targets' "within 5 m"
@@ -117,9 +117,7 @@ def main() -> None:
     texture = terrain_texture(terrain, texel_size_m=TEXEL_M)
     scene = build_scene(terrain, SceneSettings(offscreen_size=max(1024, args.size)), texture)
     model = scene.model
-    import mujoco  # after marstta.envs, which picks the GL backend
-
-    data = mujoco.MjData(model)
+    data = scene.new_data()
     params = NavcamMapperParams(navcam=NavcamParams(args.size, args.size))
     renderer = NavcamRenderer(model, params.navcam)
     rig = renderer.rig
@@ -129,7 +127,7 @@ def main() -> None:
     metrics = []
     for k, (x, y, yaw) in enumerate(sample_poses(terrain, args.poses + 1, rng)):
         ground = float(terrain.height_at(np.array([x, y])))
-        set_rover_pose(model, data, np.array([x, y, ground + GEOMETRY.ride_height_m]), yaw)
+        set_rover_pose(model, data, np.array([x, y, ground + RoverSpec().ride_height_m]), yaw)
         fusion = MapFusion((terrain.shape[0], terrain.shape[1]), terrain.resolution,
                            terrain.origin, params.fusion)
         t0 = time.perf_counter()
@@ -167,7 +165,7 @@ def panorama_metrics(terrain, model, data, renderer, params, terrain_geom, rng) 
     xy = np.array(terrain.origin) + np.array(terrain.size_m) / 2.0
     ground = float(terrain.height_at(xy))
     for k in range(PANORAMA_HEADINGS):
-        set_rover_pose(model, data, np.array([*xy, ground + GEOMETRY.ride_height_m]),
+        set_rover_pose(model, data, np.array([*xy, ground + RoverSpec().ride_height_m]),
                        2.0 * math.pi * k / PANORAMA_HEADINGS)
         frame = renderer.render(data, depth=True, segmentation=True)
         pts, _ = reproject(compute_disparity(frame.left, frame.right, params.stereo), coarse,

@@ -236,7 +236,7 @@ def main() -> None:
         f"cells. Queries: start and goal {DIST_M:.0f} +- 0.5 m apart on cells with > "
         f"{CLEARANCE_M:.0f} m clearance from impassable cells and the map edge, random start "
         "heading, drawn with seed "
-        f"{args.query_seed}, for the forward-only {p.rover_length_m} x {p.rover_width_m} m "
+        f"{args.query_seed}, for the forward-only {p.rover.length_m} x {p.rover.width_m} m "
         f"rover with R_mr = {p.min_turn_radius_m} m (PlannerParams defaults).",
         "",
     ]

@@ -28,16 +28,15 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 from benchmd import machine_line  # noqa: E402
-from make_navcam_dataset import FIRST_SEED, DatasetParams  # noqa: E402
-from train_classifier import load_split, shard_paths  # noqa: E402
 
-from marstta.tta.classes import (  # noqa: E402
+from marstta.core.classes import (  # noqa: E402
     CLASS_COLORS,
     CLASS_NAMES,
     NUM_CLASSES,
     UNKNOWN_LABEL,
     TerrainClass,
 )
+from marstta.envs.navcam_dataset import FIRST_SEED, DatasetParams  # noqa: E402
 from marstta.tta.classifier import (  # noqa: E402
     LearnedClassifier,
     class_iou,
@@ -45,6 +44,7 @@ from marstta.tta.classifier import (  # noqa: E402
     default_weights,
     mean_iou,
 )
+from marstta.tta.training import load_split, reproduce_commands, shard_paths  # noqa: E402
 
 #: The paper's Table 2, HRNet column: IoU (%) on S5Mars, by class id; and its mIoU.
 PAPER_HRNET_IOU = (81.47, 90.97, 14.84, 86.51, 90.53, 89.95, 75.71, 74.2, 0.0)
@@ -53,6 +53,9 @@ PAPER_HRNET_MIOU = 67.13
 MIOU_TARGET, ROCK_IOU_TARGET, TIME_TARGET_MS = 0.80, 0.50, 150.0
 #: Prediction pictures in the Figure 4 analog.
 N_PICTURES = 5
+#: Defaults of ``scripts/make_navcam_dataset.py``, left out of the reproduce commands.
+DATASET_DEFAULTS = {"size": DatasetParams.image_px, "terrain_size_m": DatasetParams.terrain_size_m,
+                    "seed": FIRST_SEED}
 
 
 def present_classes(*label_sets: np.ndarray) -> np.ndarray:
@@ -204,33 +207,6 @@ def sand_lines(truth: np.ndarray, pred: np.ndarray, smooth: np.ndarray) -> list[
     return lines
 
 
-def reproduce_commands(record: dict, run: str, data_fallback: dict) -> list[str]:
-    """Shell lines that rebuild the network of ``record`` (training run folder ``run``):
-    its data set and training, after those of the network it was fine-tuned from;
-    ``data_fallback`` stands for a record without data set settings."""
-    train = record.get("train", {})
-    init = train.get("init")
-    lines = reproduce_commands(record.get("init_record", {}), Path(init).parent.as_posix(),
-                               {"folder": "DATA", "terrains": "N", "images": "N"}) \
-        if init else []
-    data = record.get("data") or data_fallback
-    folder = data.get("folder", "DATA")
-    extra = "".join(f" --{flag} {data[key]}" for key, flag, default in (
-        ("size", "size", DatasetParams.image_px),
-        ("terrain_size_m", "terrain-size", DatasetParams.terrain_size_m),
-        ("seed", "seed", FIRST_SEED), ("smooth_sand", "smooth-sand", None))
-        if key in data and data[key] != default)
-    lines.append(f"python scripts/make_navcam_dataset.py {folder} --terrains "
-                 f"{data.get('terrains', 'N')} --images {data.get('images', 'N')}{extra}")
-    lines.append(f"python scripts/train_classifier.py {folder} --out {run} "
-                 f"--steps {train.get('steps', 'N')} --batch {train.get('batch', 'B')} "
-                 f"--crop {train.get('crop_px', 'C')} --lr {train.get('lr', 'LR')} "
-                 f"--jaccard {train.get('jaccard_weight', 0.0)} "
-                 f"--focus {train.get('focus_fraction', 0.0)}"
-                 + (f" --init {init}" if init else "") + " --threads 1  # --resume goes on")
-    return lines
-
-
 def dataset_shape(folder: Path) -> tuple[int, int]:
     """(terrains, images per terrain) of the data set's shards."""
     shards = shard_paths(folder)
@@ -314,7 +290,7 @@ def main(argv: list[str] | None = None) -> None:
         "",
         "```",
         *reproduce_commands(rec, run, {"folder": data, "terrains": n_terrains,
-                                       "images": n_images}),
+                                       "images": n_images}, DATASET_DEFAULTS),
         f"cp {run}/best.pt assets/terrain_classifier.pt",
         f"cp {run}/best.json assets/terrain_classifier.json",
         f"python scripts/eval_classifier.py {data} --run {run} "

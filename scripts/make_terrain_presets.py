@@ -12,7 +12,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from marstta.envs import generate_terrain, save_preview
+from marstta.envs import generate_terrain
+from marstta.viz.terrain_preview import save_preview
 
 OUT = Path(__file__).resolve().parent.parent / "assets" / "terrains"
 #: name -> (seed, difficulty)

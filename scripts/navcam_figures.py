@@ -15,8 +15,8 @@ import argparse
 from pathlib import Path
 
 from marstta.envs import Terrain
-from marstta.envs.navcam_figures import write_navcam_figures
 from marstta.tta import make_classifier
+from marstta.viz.navcam_figures import write_navcam_figures
 
 ROOT = Path(__file__).resolve().parent.parent
 

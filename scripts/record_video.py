@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 from scipy.ndimage import gaussian_filter
 
-from marstta.envs import GEOMETRY, MarsTTAEnv, Terrain, generate_terrain
-from marstta.envs.video import write_video
-from marstta.tta.classes import TerrainClass
+from marstta.core.classes import TerrainClass
+from marstta.envs import MarsTTAEnv, Terrain, generate_terrain
+from marstta.viz.video import write_video
 
 #: Scenario: terrain side (m), sand patch centre and radius (m), start and goal.
 SIZE_M = 16.0
@@ -63,7 +63,7 @@ def main() -> None:
     frames = [env.render()]
     for _ in range(args.max_steps):
         fwd, left, _ = obs["goal"]  # steer toward the goal, full throttle
-        steer = float(np.clip(math.atan2(left, fwd) / GEOMETRY.max_steer_rad, -1.0, 1.0))
+        steer = float(np.clip(math.atan2(left, fwd) / env.rover.max_steer_rad, -1.0, 1.0))
         obs, _, term, trunc, info = env.step(np.array([1.0, steer], np.float32))
         frames.append(env.render())
         if term or trunc:

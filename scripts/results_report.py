@@ -27,10 +27,9 @@ from marstta.bench.report import markdown_table
 from marstta.bench.runner import load_results
 from marstta.bench.stats import aggregate
 from marstta.envs import Terrain
-from marstta.envs.perception import analysis_params
 from marstta.rl.agent import SHIPPED_POLICY
 from marstta.rl.policy_io import load_policy
-from marstta.tta import TerrainClass, gep_cost, terrain_features
+from marstta.tta import TerrainClass, TTAParams, gep_cost, terrain_features
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "results.md"
@@ -88,7 +87,7 @@ def ablation() -> str:
     rows = []
     for name in ("easy", "medium", "sand_field", "hard"):
         t = Terrain.load(terrain_preset(name)).resample(0.1)
-        p = analysis_params(t.resolution)
+        p = TTAParams()
         f = terrain_features(t.height, t.resolution, params=p)
         geo, gep = gep_cost(f, None, p), gep_cost(f, t.labels, p)
         sand = t.labels == TerrainClass.SAND

@@ -4,7 +4,9 @@ Point cloud -> grid map -> terrain features -> GEP cost, each a plain function o
 numpy arrays.
 """
 
-from .classes import CLASS_COLORS, CLASS_NAMES, NUM_CLASSES, UNKNOWN_LABEL, TerrainClass
+from marstta.core.classes import CLASS_COLORS, CLASS_NAMES, NUM_CLASSES, UNKNOWN_LABEL, TerrainClass
+from marstta.core.grid import GridMap, cell_to_world, world_to_cell
+
 from .classifier import (
     CLASSIFIER_MODES,
     LearnedClassifier,
@@ -14,10 +16,9 @@ from .classifier import (
     make_classifier,
     mean_iou,
 )
-from .cost import MAX_PASSABLE_COST, gep_cost
-from .features import TerrainFeatures, terrain_features, window_range
+from .cost import MAX_PASSABLE_COST, add_gep_cost, gep_cost
+from .features import TerrainFeatures, add_terrain_features, terrain_features, window_range
 from .fusion import SPREAD, FusionParams, FusionUpdate, MapFusion
-from .grid_map import GridMap, cell_to_world, world_to_cell
 from .idw import IDWParams, idw_fill
 from .mapping import cloud_to_grid_map
 from .params import TTAParams
@@ -46,6 +47,8 @@ __all__ = [
     "TTAParams",
     "TerrainClass",
     "TerrainFeatures",
+    "add_gep_cost",
+    "add_terrain_features",
     "cell_to_world",
     "cloud_to_grid_map",
     "gep_cost",

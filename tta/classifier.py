@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
-from .classes import NUM_CLASSES, UNKNOWN_LABEL
+from marstta.core.classes import NUM_CLASSES, UNKNOWN_LABEL
 
 if TYPE_CHECKING:
     from .segmentation import SegNet

@@ -23,10 +23,12 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .classes import NUM_CLASSES, UNKNOWN_LABEL, TerrainClass
+from marstta.core.classes import NUM_CLASSES, UNKNOWN_LABEL, TerrainClass
+from marstta.core.grid import COST, LABEL, GridMap
+from marstta.core.validation import finite
+
 from .features import TerrainFeatures
 from .params import TTAParams
-from .validation import finite
 
 #: Largest float32 below 1: the highest cost of a passable cell.
 MAX_PASSABLE_COST = float(np.nextafter(np.float32(1.0), np.float32(0.0)))
@@ -114,3 +116,14 @@ def _gep_cost_kernel(slope, rough, step, valid, labels, table, slope_thr, rough_
             c = a_s * s + a_r * r + a_h * hh + w_sem * sem
             out[i, j] = 1.0 if blocked else min(c, max_passable)
     return out, np.int64(-1)
+
+
+def add_gep_cost(grid: GridMap, features: TerrainFeatures, params: TTAParams | None = None,
+                 attitude: tuple[float, float] = (0.0, 0.0), semantic: bool = True
+                 ) -> np.ndarray:
+    """The GEP cost of ``grid`` as a filter: :func:`gep_cost` of ``features`` and, when
+    ``semantic`` and the map has one, its ``label`` layer, written as the ``cost`` layer
+    (float32 (rows, cols)); returns the layer."""
+    labels = grid[LABEL] if semantic and LABEL in grid else None
+    grid[COST] = gep_cost(features, labels, params, attitude=attitude)
+    return grid[COST]

@@ -25,8 +25,10 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from marstta.core.grid import ELEVATION, ROUGHNESS, SLOPE, STEP, GridMap
+from marstta.core.validation import grid_array, odd_window, positive, unit_interval
+
 from .params import TTAParams
-from .validation import grid_array, odd_window, positive, unit_interval
 
 #: Rows between exact recomputations of the vertical window moments.
 _REFRESH_ROWS = 64
@@ -74,7 +76,8 @@ def terrain_features(
     ----------
     elevation : (rows, cols) heights in metres, NaN for unknown cells.
     resolution : cell side in metres.
-    window : window side in cells (odd, >= 3); defaults to ``params.window``.
+    window : window side in cells (odd, >= 3); defaults to
+        ``params.window_cells(resolution)``.
     params : analysis parameters (``min_valid_fraction`` is used here).
 
     Returns
@@ -85,7 +88,7 @@ def terrain_features(
     params = TTAParams() if params is None else params
     z = grid_array("elevation", elevation)
     res = positive("resolution", resolution)
-    w = odd_window("window", params.window if window is None else window)
+    w = odd_window("window", params.window_cells(res) if window is None else window)
     min_frac = unit_interval("min_valid_fraction", params.min_valid_fraction)
     z = np.ascontiguousarray(z, dtype=np.float64 if z.dtype == np.float64 else np.float32)
     min_count = max(3, int(np.ceil(min_frac * w * w)))
@@ -491,3 +494,12 @@ def _plane_fit_features(z, ref, h, res, min_count):
         if i + 1 < rows and (i + 1) % _REFRESH_ROWS != 0:
             _slide_vertical(z, ref, i, h, vm0, vm1, vm2, vz0, vz1, vzz)
     return slope, rough, valid
+
+
+def add_terrain_features(grid: GridMap, params: TTAParams | None = None) -> TerrainFeatures:
+    """The terrain features of ``grid``'s ``elevation`` layer as a filter: the window is
+    ``params.window_cells(grid.resolution)``; writes the ``slope_deg``, ``roughness_m``
+    and ``step_m`` layers and returns the features (with their ``valid`` mask)."""
+    f = terrain_features(grid[ELEVATION], grid.resolution, params=params)
+    grid[SLOPE], grid[ROUGHNESS], grid[STEP] = f.slope_deg, f.roughness_m, f.step_m
+    return f

@@ -26,8 +26,9 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from .classes import UNKNOWN_LABEL
-from .grid_map import COUNT, ELEVATION, LABEL, GridMap
+from marstta.core.classes import UNKNOWN_LABEL
+from marstta.core.grid import COUNT, ELEVATION, LABEL, GridMap
+
 from .idw import IDWParams, idw_fill
 from .pointcloud import (
     CloudFilterParams,

@@ -13,7 +13,7 @@ import numpy as np
 from scipy.ndimage import uniform_filter
 from scipy.spatial import cKDTree
 
-from .validation import grid_array, integer_at_least, positive
+from marstta.core.validation import grid_array, integer_at_least, positive
 
 
 @dataclass(frozen=True)

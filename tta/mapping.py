@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .grid_map import ELEVATION, LABEL, GridMap
+from marstta.core.grid import ELEVATION, LABEL, GridMap
+
 from .idw import IDWParams, idw_fill
 from .pointcloud import (
     CloudFilterParams,
@@ -35,7 +36,7 @@ def cloud_to_grid_map(
     pts, lab = voxel_downsample(pts[keep], cloud_params.voxel_size_m,
                                 None if lab is None else lab[keep])
     project_to_grid(pts, grid, lab)
-    label_int = grid[LABEL].astype(np.uint8)
+    label_int = grid[LABEL]
     filled, label_filled = idw_fill(grid[ELEVATION], grid.resolution, idw_params, label_int)
     grid[ELEVATION] = filled
     grid[LABEL] = label_filled

@@ -5,8 +5,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .classes import NUM_CLASSES, TerrainClass
-from .validation import odd_window, positive, unit_interval
+from marstta.core.classes import NUM_CLASSES, TerrainClass
+from marstta.core.grid import odd_cells
+from marstta.core.validation import positive, unit_interval
+
+#: Cell side of the paper's maps (m), at which Table 3's window is 25 cells.
+PAPER_RESOLUTION_M = 0.02
 
 
 def _default_semantic_cost() -> tuple[float, ...]:
@@ -33,8 +37,9 @@ class TTAParams:
     ============================  =========  ==============================================
     field                          default    meaning
     ============================  =========  ==============================================
-    ``window``                     25         plane-fit window side in cells (odd, >= 3);
-                                              25 cells = 0.5 m at 0.02 m, a wheel diameter
+    ``window_m``                   0.5        plane-fit window side, metres (a wheel pair);
+                                              25 cells at the paper's 0.02 m, see
+                                              :meth:`window_cells`
     ``min_valid_fraction``         0.5        fraction of known cells a window needs
     ``height_threshold_m``         0.15       step H above which a cell is impassable
     ``slope_threshold_deg``        10.0       slope above which a cell is impassable
@@ -57,7 +62,7 @@ class TTAParams:
     so a planner may cross it when nothing better is known but prefers mapped soil.
     """
 
-    window: int = 25
+    window_m: float = 0.5
     min_valid_fraction: float = 0.5
     height_threshold_m: float = 0.15
     slope_threshold_deg: float = 10.0
@@ -73,7 +78,7 @@ class TTAParams:
     unknown_cost: float = 0.5
 
     def __post_init__(self) -> None:
-        odd_window("window", self.window)
+        positive("window_m", self.window_m)
         v = unit_interval("min_valid_fraction", self.min_valid_fraction)
         if v == 0.0:
             raise ValueError("min_valid_fraction must be > 0")
@@ -101,3 +106,7 @@ class TTAParams:
             unit_interval(f"semantic_cost[{cls.name.lower()}]", c)
         unit_interval("unlabeled_semantic_cost", self.unlabeled_semantic_cost)
         unit_interval("unknown_cost", self.unknown_cost)
+
+    def window_cells(self, resolution: float) -> int:
+        """The plane-fit window at ``resolution`` (m): an odd number of cells >= 3."""
+        return odd_cells(self.window_m, resolution)

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .classes import UNKNOWN_LABEL, check_labels
-from .grid_map import COUNT, ELEVATION, LABEL, GridMap
-from .validation import integer_at_least, positive
+from marstta.core.classes import UNKNOWN_LABEL, check_labels
+from marstta.core.grid import COUNT, ELEVATION, LABEL, GridMap
+from marstta.core.validation import integer_at_least, positive
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ import torch
 import torch.nn.functional as F  # noqa: N812 (torch's own convention)
 from torch import nn
 
-from .classes import NUM_CLASSES
+from marstta.core.classes import NUM_CLASSES
 
 #: Batch-norm momentum of every block.
 _BN_MOMENTUM = 0.05

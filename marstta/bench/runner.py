@@ -31,7 +31,7 @@ from .spec import EpisodeSpec
 PARENT_CHECK_S = 1.0
 
 #: The episode function used unless another is given: ``EpisodeSpec -> dict``.
-DEFAULT_EPISODE_FN = "marstta.envs.rollout:run_episode"
+DEFAULT_EPISODE_FN = "marstta.bench.episode:run_episode"
 
 #: Result fields that measure the machine, not the episode (left out of comparisons).
 TIMING_FIELDS = ("wall_time_s", "planning_time_s", "worker")

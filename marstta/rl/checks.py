@@ -1,4 +1,4 @@
-"""Argument checks of the RL package (the float checks are in :mod:`marstta.tta.validation`)."""
+"""Argument checks of the RL package (the float checks are in :mod:`marstta.core.validation`)."""
 
 from __future__ import annotations
 

@@ -9,7 +9,7 @@ import sys
 from dataclasses import fields, replace
 from pathlib import Path
 
-from marstta.cli import _parse_assignments
+from marstta.core.validation import parse_assignments
 
 from .curriculum import DEFAULT_STAGES, CurriculumParams, parse_stages
 from .shaping import ShapingParams
@@ -49,7 +49,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="any other TrainConfig field, e.g. --set n_steps=2048")
     p.add_argument("--env", action="append", default=[], metavar="NAME=VALUE",
-                   help="MarsTTAConfig override for the training envs, e.g. max_speed_mps=0.2")
+                   help="MarsTTAConfig override for the training envs, e.g. "
+                        "'rover={\"max_speed_mps\": 0.2}'")
     p.add_argument("--export", default=None, metavar="PATH",
                    help="copy the best policy (else the latest) here when training ends")
 
@@ -57,7 +58,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from .train import TrainConfig, train
 
-    overrides = _parse_assignments(args.set, "--set")
+    overrides = parse_assignments(args.set, "--set")
     names = {f.name for f in fields(TrainConfig)}
     unknown = sorted(set(overrides) - names)
     if unknown:
@@ -69,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         algo=args.algo, total_timesteps=args.timesteps, seed=args.seed, n_envs=args.n_envs,
         subprocess=not args.dummy, checkpoint_every_s=args.checkpoint_every,
         max_wall_time_s=args.max_wall,
-        env_kwargs=_parse_assignments(args.env, "--env"),
+        env_kwargs=parse_assignments(args.env, "--env"),
         curriculum=CurriculumParams(
             stages=DEFAULT_STAGES if args.stages is None else parse_stages(args.stages),
             success_to_advance=args.curriculum_success, window=args.curriculum_window),

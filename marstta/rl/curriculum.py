@@ -14,8 +14,8 @@ from typing import Any
 
 import gymnasium as gym
 
-from marstta.envs.terrain_generation import DIFFICULTIES
-from marstta.tta.validation import positive, unit_interval
+from marstta.core.validation import positive, unit_interval
+from marstta.envs.terrain.generation import DIFFICULTIES
 
 from .checks import positive_int
 

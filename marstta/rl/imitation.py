@@ -23,18 +23,21 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
-from marstta.envs.agents import steer_toward
-from marstta.tta.validation import non_negative
+from marstta.core.rover import RoverSpec
+from marstta.core.validation import non_negative
+from marstta.nav.agents import steer_toward
 
 from .checks import positive_int
 
 
-def goal_seeking_action(goal: np.ndarray, gain: float = 2.0) -> np.ndarray:
+def goal_seeking_action(goal: np.ndarray, rover: RoverSpec | None = None,
+                        gain: float = 2.0) -> np.ndarray:
     """Actions (B, 2) for goal observations (B, 3: forward, left, distance; m): speed 1,
-    steering toward the goal's bearing."""
+    steering toward the goal's bearing within ``rover``'s steering limit (default: the
+    default rover)."""
     g = np.asarray(goal, np.float64).reshape(-1, 3)
     bearing = np.arctan2(g[:, 1], g[:, 0])
-    steer = steer_toward(bearing, gain)
+    steer = steer_toward(bearing, RoverSpec() if rover is None else rover, gain)
     return np.stack([np.ones_like(steer), steer], axis=1).astype(np.float32)
 
 
@@ -63,10 +66,11 @@ def teacher_rollouts(venv: VecNormalize, n_steps: int, gamma: float, noise_std: 
     non_negative("noise_std", noise_std)
     rng = np.random.default_rng(0) if rng is None else rng
     venv.reset()
+    rover = venv.get_attr("rover")[0]
     observations, actions, rewards, dones = [], [], [], []
     for _ in range(n_steps):
         raw = venv.get_original_obs()
-        action = goal_seeking_action(raw["goal"])
+        action = goal_seeking_action(raw["goal"], rover)
         noisy = np.clip(action + noise_std * rng.standard_normal(action.shape), -1.0, 1.0)
         _, reward, done, _ = venv.step(noisy.astype(np.float32))
         observations.append(raw)

@@ -32,7 +32,7 @@ from stable_baselines3.common.policies import BasePolicy, MultiInputActorCriticP
 from stable_baselines3.common.vec_env import VecNormalize
 from stable_baselines3.sac.policies import MultiInputPolicy as SACMultiInputPolicy
 
-from marstta.tta.validation import positive
+from marstta.core.validation import positive
 
 from .policy import GOAL_SIZE, MAP_CHANNELS, STATE_SIZE, MarsTTAExtractor
 

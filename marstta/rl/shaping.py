@@ -24,7 +24,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from marstta.tta.validation import non_negative
+from marstta.core.validation import non_negative
 
 
 @dataclass(frozen=True)

@@ -41,8 +41,8 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 import marstta  # noqa: F401  (registers MarsTTA-v0 in the worker processes too)
+from marstta.core.validation import non_negative, positive
 from marstta.envs.mars_env import MarsTTAConfig
-from marstta.tta.validation import non_negative, positive
 
 from .checks import positive_int
 from .curriculum import (
@@ -143,7 +143,7 @@ class TrainConfig:
         unknown = sorted(set(self.env_kwargs) - {f.name for f in fields(MarsTTAConfig)})
         if unknown:
             raise ValueError(f"unknown env_kwargs {unknown} (not MarsTTAConfig fields)")
-        MarsTTAConfig(**self.env_kwargs)  # invalid env settings fail here
+        MarsTTAConfig.with_overrides(**self.env_kwargs)  # invalid env settings fail here
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)

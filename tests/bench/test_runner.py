@@ -13,6 +13,7 @@ from marstta.bench import EpisodeSpec, aggregate, make_specs, parse_seeds, run_b
 from marstta.bench.report import markdown_table, write_report
 from marstta.bench.runner import load_results, write_json_atomic
 from marstta.bench.stats import mean_interval, wilson_interval
+from marstta.viz.bench_plots import write_plots
 
 FN = "fake_episodes:"
 
@@ -124,7 +125,8 @@ def test_aggregate_and_report(tmp_path):
     assert a["spl"] == pytest.approx((1.0 + 10.0 / 12.0) / 4)
     table = markdown_table(rows)
     assert table.count("\n") == 3 and "| a | 4 |" in table
-    paths = write_report(res, tmp_path / "report")
+    paths = write_report(res, tmp_path / "report") + write_plots(res, tmp_path / "report")
+    assert len(paths) == 4
     assert all(p.exists() and p.stat().st_size > 0 for p in paths)
 
 

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 
+from marstta.core.classes import TerrainClass
+from marstta.core.rover import RoverSpec
 from marstta.envs import SceneSettings, Terrain, build_scene, terrain_texture
 from marstta.envs.navcam import NavcamParams, set_rover_pose
-from marstta.envs.rover import GEOMETRY
-from marstta.tta.classes import TerrainClass
 
 RES = 0.05
 SIZE_M = 12.0
@@ -62,7 +62,7 @@ def compile_scene(terrain: Terrain, textured: bool = True):
 def place(scene, data, x: float, y: float, yaw: float, pitch: float = 0.0) -> None:
     """Rover chassis level (or pitched) at ride height above the ground at (x, y)."""
     ground = float(scene.physics_terrain.height_at(np.array([x, y])))
-    set_rover_pose(scene.model, data, np.array([x, y, ground + GEOMETRY.ride_height_m]),
+    set_rover_pose(scene.model, data, np.array([x, y, ground + RoverSpec().ride_height_m]),
                    yaw, pitch)
 
 

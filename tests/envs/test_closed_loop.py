@@ -6,10 +6,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from marstta.envs.agents import available_agents, make_agent, register_agent
-from marstta.envs.rollout import rollout
+from marstta.bench.episode import rollout
+from marstta.core.classes import TerrainClass
 from marstta.envs.terrain import Terrain
-from marstta.tta.classes import TerrainClass
+from marstta.nav.agents import available_agents, make_agent, register_agent
 
 RES = 0.05
 
@@ -88,8 +88,8 @@ def test_gep_with_navcam_perception_sees_the_sand_and_goes_around():
     env = gym.make("MarsTTA-v0", edge_margin_m=1.0, perception="navcam", navcam_map_px=384)
     try:
         r = rollout(env, make_agent("hybrid_gep", perception="navcam"), seed=0, options=options)
-        seen = env.unwrapped.perception
-        sand = seen.labels == TerrainClass.SAND
+        seen = env.unwrapped.perception.grid
+        sand = seen["label"] == TerrainClass.SAND
     finally:
         env.close()
     assert r["outcome"] == "success", r

@@ -75,7 +75,7 @@ def test_same_seed_same_trajectory_and_different_seed_differs():
 
 
 def test_pickles_and_the_copy_behaves_the_same():
-    env = MarsTTAEnv(**SMALL, max_speed_mps=0.25)
+    env = MarsTTAEnv(**SMALL, rover={"max_speed_mps": 0.25})
     copy = pickle.loads(pickle.dumps(env))
     assert copy.config == env.config
     for x, y in zip(_rollout(env, 5, 5), _rollout(copy, 5, 5), strict=True):

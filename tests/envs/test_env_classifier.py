@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from test_closed_loop import sand_patch_terrain
 
+from marstta.core.classes import UNKNOWN_LABEL, TerrainClass
 from marstta.envs.mars_env import MarsTTAConfig, MarsTTAEnv
 from marstta.tta import gep_cost
-from marstta.tta.classes import UNKNOWN_LABEL, TerrainClass
 
 #: The rover 4 m before the sand patch (x 14-19 m, y 8-16 m), looking at it.
 OPTIONS = {"start": (10.0, 12.0, 0.0), "goal": (30.0, 12.0)}
@@ -22,7 +22,7 @@ def navcam_map(classifier: str, **overrides):
         terrain = sand_patch_terrain()
         env.reset(seed=0, options={"terrain": terrain, **OPTIONS})
         seen = env.perception
-        truth = terrain.resample(seen.resolution).labels
+        truth = terrain.resample(seen.grid.resolution).labels
         return seen, truth
     finally:
         env.close()
@@ -47,18 +47,19 @@ def test_missing_classifier_weights_fail_when_the_env_is_made(tmp_path):
 
 def test_no_classifier_gives_an_unlabelled_map_costed_by_geometry_only():
     seen, _ = navcam_map("none")
-    assert seen.labels is None
-    np.testing.assert_array_equal(seen.cost, gep_cost(seen.features, None))
+    assert "label" not in seen.grid
+    np.testing.assert_array_equal(seen.grid["cost"], gep_cost(seen.features, None))
 
 
 def _scores(seen, truth):
     """(share of labelled measured cells whose label is the truth, share of the measured
     sand cells labelled sand)."""
-    labelled = np.isfinite(seen.elevation) & (seen.labels != UNKNOWN_LABEL)
-    agree = float(np.mean(seen.labels[labelled] == truth[labelled]))
+    labels = seen.grid["label"]
+    labelled = np.isfinite(seen.grid["elevation"]) & (labels != UNKNOWN_LABEL)
+    agree = float(np.mean(labels[labelled] == truth[labelled]))
     sand = labelled & (truth == TerrainClass.SAND)
     assert sand.sum() > 200, "the sand patch must be in view"
-    return agree, float(np.mean(seen.labels[sand] == TerrainClass.SAND))
+    return agree, float(np.mean(labels[sand] == TerrainClass.SAND))
 
 
 def test_oracle_labels_are_the_ground_truth():
@@ -72,4 +73,4 @@ def test_learned_classifier_labels_the_map_from_the_images():
     agree, sand = _scores(seen, truth)
     assert agree > 0.9 and sand > 0.8
     # the labels drive the cost: sand (semantic cost 1) is impassable where it is seen
-    assert np.mean(seen.cost[seen.labels == TerrainClass.SAND] >= 1.0) > 0.9
+    assert np.mean(seen.grid["cost"][seen.grid["label"] == TerrainClass.SAND] >= 1.0) > 0.9

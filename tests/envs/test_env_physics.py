@@ -9,7 +9,6 @@ import pytest
 from test_env_terrains import boulder, flat, plane, twisted_slope
 
 from marstta.envs.mars_env import MarsTTAEnv
-from marstta.envs.rover import GEOMETRY
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +34,7 @@ def test_straight_drive_on_flat_soil_at_commanded_speed(env):
     xy, infos, term, _ = drive(env, flat(), (2.0, 6.0, 0.0), (11.0, 6.0), (1.0, 0.0), 30)
     dt = env.config.control_dt_s
     speed = np.hypot(*(xy[-1] - xy[5])) / ((len(xy) - 1 - 5) * dt)
-    assert speed == pytest.approx(env.config.max_speed_mps, rel=0.10)
+    assert speed == pytest.approx(env.rover.max_speed_mps, rel=0.10)
     assert abs(xy[-1, 1] - 6.0) < 0.05  # straight
     assert infos[-1]["slip"] < 0.1 and infos[-1]["collisions"] == 0
 
@@ -45,7 +44,7 @@ def test_full_lock_circle_has_the_minimum_turning_radius(env):
     a = np.column_stack([2 * xy[:, 0], 2 * xy[:, 1], np.ones(len(xy))])
     cx, cy, c = np.linalg.lstsq(a, (xy ** 2).sum(axis=1), rcond=None)[0]
     radius = math.sqrt(c + cx ** 2 + cy ** 2)
-    assert radius == pytest.approx(GEOMETRY.min_turn_radius_m, rel=0.10)
+    assert radius == pytest.approx(env.rover.min_turn_radius_m, rel=0.10)
     assert cy > 3.0  # positive steering turns left
 
 

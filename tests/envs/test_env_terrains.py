@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from marstta.core.classes import TerrainClass
 from marstta.envs.terrain import Terrain
-from marstta.tta.classes import TerrainClass
 
 RES = 0.05
 

@@ -9,14 +9,16 @@ import numpy as np
 import pytest
 from navcam_scenes import NAVCAM, PIXELS, centres, compile_scene, flat, place
 
-from marstta.envs.navcam import NavcamParams, NavcamRenderer, StereoRig, set_rover_pose
-from marstta.envs.navcam_figures import build_navcam_map, panorama, write_navcam_figures
+from marstta.core.classes import UNKNOWN_LABEL, TerrainClass
+from marstta.core.rover import RoverSpec
+from marstta.envs.navcam import NavcamParams, NavcamRenderer, rig_from_model, set_rover_pose
 from marstta.envs.navcam_labels import pixel_labels
 from marstta.envs.navcam_mapper import NavcamMapper, NavcamMapperParams
-from marstta.envs.rover import GEOMETRY, ROVER_XML
-from marstta.envs.stereo import PoseNoise, StereoParams, to_world
+from marstta.envs.rover import ROVER_XML
 from marstta.envs.terrain import Terrain
-from marstta.tta.classes import UNKNOWN_LABEL, TerrainClass
+from marstta.tta.camera import StereoRig
+from marstta.tta.stereo import PoseNoise, StereoParams, to_world
+from marstta.viz.navcam_figures import build_navcam_map, panorama, write_navcam_figures
 
 FULL_RES = StereoParams(downsample=1, num_disparities=64)
 
@@ -51,7 +53,7 @@ def test_rig_matches_the_mjcf(strip_scene):
     f = (PIXELS / 2) / math.tan(math.radians(45.0) / 2)
     np.testing.assert_allclose(rig.K, [[f, 0, (PIXELS - 1) / 2], [0, f, (PIXELS - 1) / 2],
                                        [0, 0, 1]])
-    assert rig.baseline_m == pytest.approx(GEOMETRY.navcam_baseline_m)
+    assert rig.baseline_m == pytest.approx(RoverSpec().navcam_baseline_m)
     np.testing.assert_allclose(rig.rover_from_left[:3, 3], [0.47, 0.21, 1.40], atol=1e-9)
     down = math.radians(30.0)  # optical axis: forward and 30 degrees down
     np.testing.assert_allclose(rig.rover_from_left[:3, 2], [math.cos(down), 0, -math.sin(down)],
@@ -106,12 +108,12 @@ def test_renderer_reuses_one_context_and_is_deterministic(strip_scene):
 def test_bad_rigs_and_settings_raise(strip_scene):
     model = strip_scene[0].model
     with pytest.raises(ValueError, match=r"\+x axis"):
-        StereoRig.from_model(model, NavcamParams(left_camera="navcam_right",
+        rig_from_model(model, NavcamParams(left_camera="navcam_right",
                                                  right_camera="navcam_left"))
     with pytest.raises(ValueError, match="fixed"):
-        StereoRig.from_model(model, NavcamParams(right_camera="chase"))
+        rig_from_model(model, NavcamParams(right_camera="chase"))
     with pytest.raises(ValueError, match="lacks"):
-        StereoRig.from_model(model, NavcamParams(left_camera="nope"))
+        rig_from_model(model, NavcamParams(left_camera="nope"))
     with pytest.raises(ValueError, match="offscreen"):
         NavcamRenderer(model, NavcamParams(PIXELS * 2, PIXELS * 2))
     with pytest.raises(ValueError, match="width"):
@@ -123,8 +125,7 @@ def test_labels_of_known_ground_points(strip_scene):
     scene, data, renderer = strip_scene
     place(scene, data, 2.0, 6.0, 0.0)
     frame = renderer.render(data, depth=True, segmentation=True)
-    labels = pixel_labels(frame, renderer.rig, scene.model, scene.physics_terrain,
-                          scene.hfield_geom)
+    labels = pixel_labels(frame, renderer, scene.physics_terrain, scene.hfield_geom)
     world = np.array([[7.5, 6.0, 0.0], [4.5, 6.0, 0.0], [5.5, 6.3, 0.0], [6.5, 5.8, 0.0]])
     uv = np.round(renderer.rig.project(to_left(renderer.rig, frame, world))).astype(int)
     assert ((uv >= 0) & (uv < PIXELS)).all()
@@ -138,8 +139,7 @@ def test_sky_is_labelled_from_segmentation(strip_scene):
     scene, data, renderer = strip_scene
     place(scene, data, 2.0, 6.0, 0.0, pitch=-math.radians(30.0))  # optical axis level
     frame = renderer.render(data, depth=True, segmentation=True)
-    labels = pixel_labels(frame, renderer.rig, scene.model, scene.physics_terrain,
-                          scene.hfield_geom)
+    labels = pixel_labels(frame, renderer, scene.physics_terrain, scene.hfield_geom)
     assert (labels[0] == TerrainClass.SKY).all()
     assert not (labels[-1] == TerrainClass.SKY).any()
     np.testing.assert_array_equal(labels == TerrainClass.SKY, frame.segmentation[..., 0] < 0)
@@ -163,14 +163,14 @@ def test_rover_body_and_unknown_geoms():
     with NavcamRenderer(model, NavcamParams(96, 96)) as renderer:
         rig = renderer.rig
         frame = renderer.render(data, depth=True, segmentation=True)
-        labels = pixel_labels(frame, rig, model, terrain, model.geom("ground").id)
+        labels = pixel_labels(frame, renderer, terrain, model.geom("ground").id)
     for point, expect in (([1.2, 0.21, 1.48], TerrainClass.ROVER),
                           ([2.4, 0.21, 0.1], UNKNOWN_LABEL),
                           ([3.5, 0.6, 0.0], TerrainClass.SAND)):
         u, v = np.round(rig.project(to_left(rig, frame, np.array([point])))[0]).astype(int)
         assert labels[v, u] == expect
     with pytest.raises(ValueError, match="depth"):
-        pixel_labels(replace(frame, depth=None), rig, model, terrain, 0)
+        pixel_labels(replace(frame, depth=None), renderer, terrain, 0)
 
 
 # ---- the mapper -----------------------------------------------------------------------

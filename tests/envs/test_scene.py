@@ -8,11 +8,14 @@ import mujoco
 import numpy as np
 import pytest
 
+from marstta.core.classes import CLASS_COLORS, TerrainClass
+from marstta.core.rover import RoverSpec
 from marstta.envs import rendering
-from marstta.envs.rover import GEOMETRY, STEERED, WHEELS, check_model, wheel_commands
+from marstta.envs.rover import STEERED, WHEELS, check_model, wheel_commands
 from marstta.envs.scene import SceneSettings, build_scene, hfield_data
 from marstta.envs.terrain import Terrain
-from marstta.tta.classes import CLASS_COLORS, TerrainClass
+
+ROVER = RoverSpec()
 
 
 def _wavy(res: float, origin=(-3.0, 2.0)) -> Terrain:
@@ -95,9 +98,9 @@ def test_bad_input_raises():
 
 def test_rover_model_matches_geometry_and_paper():
     model = build_scene(_wavy(0.05)).model
-    check_model(model)
+    check_model(model, ROVER)
     assert model.opt.gravity[2] == pytest.approx(-3.721)
-    assert GEOMETRY.max_steer_rad == pytest.approx(math.atan(1.5 / 5.0))  # paper eq 16
+    assert ROVER.max_steer_rad == pytest.approx(math.atan(1.5 / 5.0))  # paper eq 16
     mass = model.body_subtreemass[model.body("chassis").id]
     assert 150.0 < mass < 220.0  # a MER-class rover
 
@@ -105,8 +108,8 @@ def test_rover_model_matches_geometry_and_paper():
 @pytest.mark.parametrize("curvature", [0.2, -0.2, 0.05])
 def test_wheel_commands_do_not_scrub(curvature):
     speed = 0.3
-    steer, v = wheel_commands(speed, curvature)
-    xy = GEOMETRY.wheel_xy()
+    steer, v = wheel_commands(speed, curvature, ROVER)
+    xy = ROVER.wheel_xy()
     centre = np.array([0.0, 1.0 / curvature])
     heading = np.zeros(len(WHEELS))
     for i, w in enumerate(STEERED):
@@ -118,7 +121,7 @@ def test_wheel_commands_do_not_scrub(curvature):
     # and at the rigid-body speed of its point: |omega| * distance
     omega = speed * curvature
     np.testing.assert_allclose(v, abs(omega) * np.linalg.norm(radial, axis=1), rtol=1e-12)
-    np.testing.assert_array_less(np.abs(steer), GEOMETRY.max_steer_rad)
+    np.testing.assert_array_less(np.abs(steer), ROVER.max_steer_rad)
 
 
 def test_backend_choice():

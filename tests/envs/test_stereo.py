@@ -11,7 +11,8 @@ import pytest
 from navcam_scenes import NAVCAM, YAW_90, blocks, compile_scene, flat, place
 
 from marstta.envs.navcam import NavcamRenderer
-from marstta.envs.stereo import (
+from marstta.tta import FusionParams, MapFusion
+from marstta.tta.stereo import (
     PoseNoise,
     StereoParams,
     compute_disparity,
@@ -20,7 +21,6 @@ from marstta.envs.stereo import (
     reproject,
     to_world,
 )
-from marstta.tta import FusionParams, MapFusion
 
 NO_DOWNSAMPLE = StereoParams(downsample=1, num_disparities=64)
 #: full-resolution matching of the small test renders (192 px: ground from 2.1 m at 46 px)

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from marstta.core.classes import NUM_CLASSES, TerrainClass
 from marstta.envs import Terrain
-from marstta.tta.classes import NUM_CLASSES, TerrainClass
 
 
 def _random_terrain(rows=40, cols=30, res=0.1, seed=0, origin=(1.0, -2.0)) -> Terrain:

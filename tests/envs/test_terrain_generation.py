@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from marstta.cli import main
+from marstta.core.classes import TerrainClass
 from marstta.envs import Terrain, generate_terrain, terrain_texture
-from marstta.envs.terrain_generation import DIFFICULTIES, rock_area_fraction, terrain_params
-from marstta.envs.terrain_preview import preview_image
+from marstta.envs.terrain.generation import DIFFICULTIES, rock_area_fraction, terrain_params
 from marstta.tta import TTAParams, terrain_features
-from marstta.tta.classes import TerrainClass
+from marstta.viz.terrain_preview import preview_image
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +48,7 @@ def test_sand_is_smooth_and_gentle_for_the_geometry(terrains, difficulty):
     judged = sand & f.valid
     # only windows cut by the map border lack enough known cells
     border = np.zeros_like(sand)
-    half = params.window // 2
+    half = params.window_cells(t.resolution) // 2
     border[:half, :] = border[-half:, :] = border[:, :half] = border[:, -half:] = True
     assert not (sand & ~f.valid & ~border).any()
     assert judged.sum() > 0.9 * sand.sum()

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from marstta.core.classes import NUM_CLASSES, TerrainClass
 from marstta.envs import terramechanics as tm
-from marstta.tta.classes import NUM_CLASSES, TerrainClass
 
 WHEEL = tm.WheelParams()
 LOAD = 183.0 * 3.721 / 6.0  # static load of one wheel of the rover on Mars, N

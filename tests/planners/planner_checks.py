@@ -66,8 +66,8 @@ def check_hybrid_path(poses, start, goal, cost, resolution, params, origin=(0.0,
     kappa = curvature_from_positions(poses[:, :2])
     assert (kappa <= (1 + 1e-3) / params.min_turn_radius_m).all(), kappa.max()
     # footprint clear of impassable cells and inside the map
-    length = params.rover_length_m + 2 * params.footprint_padding_m
-    width = params.rover_width_m + 2 * params.footprint_padding_m
+    length = params.rover.length_m + 2 * params.footprint_padding_m
+    width = params.rover.width_m + 2 * params.footprint_padding_m
     for pose in poses:
         rr, cc = footprint_cells(pose, length, width, resolution, origin)
         assert rr.min() >= 0 and cc.min() >= 0

@@ -25,6 +25,7 @@ from marstta.planners.dubins import (
     walk_pose,
 )
 from marstta.planners.footprint import (
+    Footprint,
     build_obstacle_index,
     disc_cover,
     footprint_collides,
@@ -96,13 +97,11 @@ def brute_collides(cost, pose, length, width, res):
 
 
 def footprint_args(cost, res, cell_m=0.1):
-    """The map arguments of ``footprint_collides`` for the 1.5 m x 1.0 m rover, origin 0,
-    coarse cells of ``cell_m``."""
+    """The :class:`Footprint` of the 1.5 m x 1.0 m rover on ``cost``, coarse cells of
+    ``cell_m``."""
     ob = build_obstacle_index(cost, res, cell_m)
     fine, coarse = span_table(0.75, 0.5, res, 360), span_table(0.75, 0.5, ob.block * res, 360)
-    return (res, 0.0, 0.0, math.hypot(0.75, 0.5), *disc_cover(0.75, 0.5), ob.next_col,
-            ob.coarse_next, ob.free_radius_m, ob.block, fine.c0, fine.c1, fine.rows_half,
-            coarse.c0, coarse.c1, coarse.rows_half)
+    return Footprint(math.hypot(0.75, 0.5), *disc_cover(0.75, 0.5), ob, fine, coarse)
 
 
 def test_footprint_check_sees_the_map_edge_inside_a_partial_coarse_block():
@@ -117,7 +116,7 @@ def test_footprint_check_sees_the_map_edge_inside_a_partial_coarse_block():
     outside = [p for p in poses if brute_collides(cost, p, 1.5, 1.0, res)]
     assert len(outside) > 100
     for pose in outside:
-        assert footprint_collides(*pose, *fp), pose
+        assert footprint_collides(*pose, res, 0.0, 0.0, fp), pose
 
 
 @settings(max_examples=20, deadline=None)
@@ -131,7 +130,7 @@ def test_footprint_check_is_conservative_and_tight(seed):
     poses = np.column_stack([rng.uniform(0, 6, 300), rng.uniform(0, 6, 300),
                              rng.uniform(-4, 4, 300)])
     for pose in poses:
-        hit = footprint_collides(*pose, *fp)
+        hit = footprint_collides(*pose, res, 0.0, 0.0, fp)
         if brute_collides(cost, pose, 1.5, 1.0, res):
             assert hit, pose  # never misses an impassable cell
         if not brute_collides(cost, pose, 1.5 + 6 * res, 1.0 + 6 * res, res):
@@ -171,7 +170,7 @@ def test_traverse_time_model():
     cost[:] = 0.0
     corner = np.array([[1.0, 1.0, 0.0], [3.0, 1.0, 0.0], [3.0, 3.0, math.pi / 2]])
     t = traverse_time(corner, cost, 0.05, model=m)
-    turn = math.pi / 2 - 2.0 / m.min_turn_radius_m
+    turn = math.pi / 2 - 2.0 / m.rover.min_turn_radius_m
     assert t == pytest.approx(4 / m.max_speed_m_s * 1 / (1 - m.steer_slowdown)
                               + turn / m.point_turn_rate_rad_s, rel=1e-6)
     with pytest.raises(ValueError, match="cost_slowdown"):
@@ -325,7 +324,8 @@ def test_dubins_shot_score_is_its_cost_over_every_sample(seed):
         inside = (poses[:, :2] >= 0).all(axis=1) & (poses[:, :2] < 10.0).all(axis=1)
         checked = [i for i in range(1, n + 1) if i % every == 0 or i == n]
         expect_ok = bool(inside.all() and (cells < 1.0).all()
-                         and not any(footprint_collides(*poses[i - 1], *fp) for i in checked))
+                         and not any(footprint_collides(*poses[i - 1], res, 0.0, 0.0, fp)
+                                    for i in checked))
         assert ok == expect_ok
         verdicts.add(ok)
         if ok:

@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from planner_checks import check_hybrid_path, curvature_from_positions
 
+from marstta.core.rover import RoverSpec
 from marstta.planners import PlannerParams
 from marstta.planners import plan as _plan
 
@@ -237,7 +238,8 @@ def random_cost_map(rng: np.random.Generator, n: int, blobs: int) -> np.ndarray:
     return cost
 
 
-SMALL = PlannerParams(min_turn_radius_m=2.0, bin_size_m=0.1, max_expansions=200_000)
+SMALL = PlannerParams(rover=RoverSpec(min_turn_radius_m=2.0), bin_size_m=0.1,
+                      max_expansions=200_000)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -294,12 +296,14 @@ def test_params_validation():
     with pytest.raises(ValueError, match="num_steer"):
         PlannerParams(num_steer=4)
     with pytest.raises(ValueError, match="min_turn_radius_m"):
-        PlannerParams(min_turn_radius_m=0.0)
+        PlannerParams(rover=RoverSpec(min_turn_radius_m=0.0))
+    with pytest.raises(ValueError, match="rover must be a RoverSpec"):
+        PlannerParams(rover=5.0)
     with pytest.raises(ValueError, match="bin diagonal"):
-        PlannerParams(min_turn_radius_m=1.0)
+        PlannerParams(rover=RoverSpec(min_turn_radius_m=1.0))
     with pytest.raises(ValueError, match="goal_tolerance_yaw_deg"):
         PlannerParams(goal_tolerance_yaw_deg=200.0)
-    p = dataclasses.replace(P, rover_length_m=3.0)
+    p = dataclasses.replace(P, rover=RoverSpec(length_m=3.0))
     assert p.max_steer_rad == pytest.approx(np.arctan(3.0 / 5.0))
 
 

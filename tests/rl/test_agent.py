@@ -11,8 +11,8 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from marstta.assets import asset_path
-from marstta.envs.agents import make_agent
-from marstta.envs.rollout import rollout
+from marstta.bench.episode import rollout
+from marstta.nav.agents import make_agent
 from marstta.rl.agent import SHIPPED_POLICY, make_ppo_agent
 from marstta.rl.policy import MarsTTAExtractor
 from marstta.rl.policy_io import FORMAT, ObsNormalizer, export_policy, load_policy

@@ -12,8 +12,8 @@ from rl_helpers import SMALL_ENV
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-from marstta.envs.agents import make_agent
-from marstta.envs.rover import GEOMETRY
+from marstta.core.rover import RoverSpec
+from marstta.nav.agents import make_agent
 from marstta.rl.imitation import (
     clone,
     discounted_returns,
@@ -26,7 +26,7 @@ from marstta.rl.train import NORM_OBS_KEYS
 
 
 def test_teacher_steers_toward_the_bearing_at_full_speed():
-    b = 0.25 * GEOMETRY.max_steer_rad
+    b = 0.25 * RoverSpec().max_steer_rad
     goal = np.array([[5.0, 0.0, 5.0], [0.0, 3.0, 3.0], [0.0, -3.0, 3.0],
                      [math.cos(b), math.sin(b), 1.0]])
     np.testing.assert_allclose(goal_seeking_action(goal),
@@ -61,12 +61,35 @@ def test_warm_start_fits_the_mean_action_and_keeps_the_exploration():
                                "log_std_init": -0.5})
     log_std = model.policy.log_std.detach().clone()
     mse = warm_start(model, n_steps=120, epochs=30)
-    obs = venv.reset()
-    mean, _ = model.predict(obs, deterministic=True)
-    teacher = goal_seeking_action(venv.get_original_obs()["goal"])
+
+    def teacher_states(seed: int, n_envs: int, n_steps: int):
+        """The teacher's raw observations and actions in fresh envs seeded from ``seed``."""
+        twin = VecNormalize(DummyVecEnv([lambda: gym.make("MarsTTA-v0", max_episode_steps=40,
+                                                          **SMALL_ENV)] * n_envs),
+                            norm_obs_keys=list(NORM_OBS_KEYS))
+        twin.seed(seed)
+        raw, actions, _ = teacher_rollouts(twin, n_steps, model.gamma)
+        twin.close()
+        mean, _ = model.predict(venv.normalize_obs(raw), deterministic=True)
+        return mean, actions
+
+    # the fit, over the 120 states the teacher visited in training (replayed: same seed, same
+    # steps), not at one state: steering error a small fraction of the best constant
+    # steering's (the teacher's variance; measured 0.005 of it, the untrained policy 1.4),
+    # steering correlated with the teacher's (0.998; untrained 0.27), full speed (|1 - speed|
+    # 0.006 on average; untrained 1.0)
+    mean, teacher = teacher_states(seed=1, n_envs=1, n_steps=120)
+    assert np.mean((mean[:, 1] - teacher[:, 1]) ** 2) < 0.1 * np.var(teacher[:, 1])
+    assert np.corrcoef(mean[:, 1], teacher[:, 1])[0, 1] > 0.9
+    assert np.mean(np.abs(mean[:, 0] - teacher[:, 0])) < 0.1
+    # on held-out tasks (4 other seeds, 160 teacher states) the clone drives at the teacher's
+    # full speed (|1 - speed| 0.005 on average; untrained 1.0) instead of dithering in place;
+    # its steering there is not checked: 120 steps of one env do not teach it on other
+    # terrains (its error there is 0.93 of the best constant steering's, more with other seeds)
+    mean, teacher = teacher_states(seed=100, n_envs=4, n_steps=40)
+    assert np.mean(np.abs(mean[:, 0] - teacher[:, 0])) < 0.2
     venv.close()
     assert mse < 0.05
-    np.testing.assert_allclose(mean, teacher, atol=0.35)
     assert torch.equal(model.policy.log_std.detach(), log_std)
     assert venv.obs_rms["state"].count > 100  # the teacher's steps fed the statistics
 

@@ -117,6 +117,6 @@ def test_bad_training_settings_are_named():
     with pytest.raises(ValueError, match="n_envs"):
         TrainConfig(n_envs=0)
     with pytest.raises(ValueError, match="max_speed"):
-        TrainConfig(env_kwargs={"max_speed_mps": -1.0})
+        TrainConfig(env_kwargs={"rover": {"max_speed_mps": -1.0}})
     with pytest.raises(ValueError, match="unknown"):
         TrainConfig(env_kwargs={"warp_drive": True})

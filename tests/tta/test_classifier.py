@@ -17,7 +17,14 @@ import scipy.ndimage as ndi
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from marstta.tta.classes import NUM_CLASSES, UNKNOWN_LABEL, TerrainClass
+from marstta.core.classes import NUM_CLASSES, UNKNOWN_LABEL, TerrainClass
+from marstta.envs.navcam_dataset import (
+    DatasetFolderError,
+    DatasetParams,
+    has_smooth_sand,
+    make_dataset,
+    make_terrain,
+)
 from marstta.tta.classifier import (
     CLASSIFIER_MODES,
     LearnedClassifier,
@@ -37,8 +44,19 @@ from marstta.tta.segmentation import (  # noqa: E402
     normalise,
     save_model,
 )
+from marstta.tta.training import (  # noqa: E402
+    TrainParams,
+    augment,
+    class_weights,
+    dataset_settings,
+    draw_sample,
+    images_by_class,
+    reproduce_commands,
+    soft_jaccard_loss,
+    train,
+    training_loss,
+)
 
-SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
 #: Test-split images (terrains the shipped network never saw), written by
 #: ``scripts/eval_classifier.py --heldout``.
 HELDOUT = Path(__file__).parent / "navcam_heldout.npz"
@@ -234,24 +252,9 @@ def test_shipped_network_beats_the_accuracy_threshold_on_held_back_images(shippe
 
 
 # ---- training ---------------------------------------------------------------------------
-def _script(name: str):
-    """The module of ``scripts/<name>.py``."""
-    sys.path.insert(0, str(SCRIPTS))
-    try:
-        return importlib.import_module(name)
-    finally:
-        sys.path.remove(str(SCRIPTS))
-
-
-def _trainer():
-    return _script("train_classifier")
-
-
-def test_dataset_script_splits_by_terrain_and_resumes(tmp_path):
-    make = _script("make_navcam_dataset")
-    args = [str(tmp_path), "--terrains", "2", "--images", "2", "--size", "64",
-            "--terrain-size", "8"]
-    make.main(args)
+def test_dataset_splits_by_terrain_and_resumes(tmp_path):
+    params = DatasetParams(image_px=64, terrain_size_m=8.0)
+    make_dataset(tmp_path, params, n_terrains=2, n_images=2, progress=False)
     shards = sorted(tmp_path.glob("*.npz"))
     assert [p.name for p in shards] == ["test_60000.npz", "val_60001.npz"]
     for p in shards:
@@ -262,28 +265,28 @@ def test_dataset_script_splits_by_terrain_and_resumes(tmp_path):
             assert set(np.unique(labels).tolist()) <= set(range(NUM_CLASSES)) | {UNKNOWN_LABEL}
             assert (labels == TerrainClass.SOIL).any()
     stamps = [p.stat().st_mtime_ns for p in shards]
-    make.main(args)  # existing shards are kept
+    make_dataset(tmp_path, params, n_terrains=2, n_images=2, progress=False)  # shards kept
     assert [p.stat().st_mtime_ns for p in shards] == stamps
-    with pytest.raises(SystemExit, match="other settings"):  # no mixing of two recipes
-        make.main([*args, "--smooth-sand", "1.0"])
+    with pytest.raises(DatasetFolderError, match="other settings"):  # no mixing of recipes
+        make_dataset(tmp_path, replace(params, smooth_sand_fraction=1.0), n_terrains=2,
+                     n_images=2, progress=False)
     assert [p.stat().st_mtime_ns for p in shards] == stamps
-    assert _trainer().dataset_settings(tmp_path)["smooth_sand"] == 0.3
+    assert dataset_settings(tmp_path)["smooth_sand"] == 0.3
     (tmp_path / "dataset.json").write_text("{not json")
-    with pytest.raises(SystemExit, match="corrupt"):
-        make.main(args)
+    with pytest.raises(DatasetFolderError, match="corrupt"):
+        make_dataset(tmp_path, params, n_terrains=2, n_images=2, progress=False)
     with pytest.raises(ValueError, match="corrupt"):
-        _trainer().dataset_settings(tmp_path)
+        dataset_settings(tmp_path)
 
 
 def test_smooth_sand_terrains_differ_only_in_the_sand_surface():
-    make = _script("make_navcam_dataset")
-    rough = make.DatasetParams(smooth_sand_fraction=0.0, terrain_size_m=12.0)
-    smooth = make.DatasetParams(smooth_sand_fraction=1.0, terrain_size_m=12.0)
-    shares = np.mean([make.has_smooth_sand(s, make.DatasetParams()) for s in range(2000)])
-    assert abs(shares - make.DatasetParams().smooth_sand_fraction) < 0.04
-    seed = next(s for s in range(100) if make.has_smooth_sand(s, make.DatasetParams()))
-    a, _ = make.make_terrain(3, seed, rough, np.random.default_rng(0))  # sand_field
-    b, _ = make.make_terrain(3, seed, smooth, np.random.default_rng(0))
+    rough = DatasetParams(smooth_sand_fraction=0.0, terrain_size_m=12.0)
+    smooth = DatasetParams(smooth_sand_fraction=1.0, terrain_size_m=12.0)
+    shares = np.mean([has_smooth_sand(s, DatasetParams()) for s in range(2000)])
+    assert abs(shares - DatasetParams().smooth_sand_fraction) < 0.04
+    seed = next(s for s in range(100) if has_smooth_sand(s, DatasetParams()))
+    a, _ = make_terrain(3, seed, rough, np.random.default_rng(0))  # sand_field
+    b, _ = make_terrain(3, seed, smooth, np.random.default_rng(0))
     np.testing.assert_array_equal(a.labels, b.labels)
     sand = a.labels == TerrainClass.SAND
     assert sand.sum() > 1000
@@ -301,18 +304,16 @@ def test_smooth_sand_terrains_differ_only_in_the_sand_surface():
 
 
 def _tiny_params(steps: int):
-    t = _trainer()
-    return t.TrainParams(steps=steps, batch=2, crop_px=64, lr=2e-2, warmup_steps=2,
-                         val_every=steps // 2, checkpoint_every=steps // 2, model=TINY)
+    return TrainParams(steps=steps, batch=2, crop_px=64, lr=2e-2, warmup_steps=2,
+                       val_every=steps // 2, checkpoint_every=steps // 2, model=TINY)
 
 
 def test_tiny_training_run_lowers_the_loss(tmp_path, heldout):
     torch.set_num_threads(1)
-    t = _trainer()
     images, labels = heldout
     data = (images[:4], labels[:4])
     p = _tiny_params(60)
-    records = t.train(data, data, tmp_path, p, progress=False)
+    records = train(data, data, tmp_path, p, progress=False)
     assert len(records) == 2 and np.isfinite(records[1]["val_miou"])
     model, rec = load_model(tmp_path / "best.pt")  # the best network was saved and loads
     assert rec["val_miou"] == max(r["val_miou"] for r in records)
@@ -321,22 +322,21 @@ def test_tiny_training_run_lowers_the_loss(tmp_path, heldout):
     untrained = SegNet(TINY).eval()  # the network train() started from
     x = normalise(torch.from_numpy(data[0]).permute(0, 3, 1, 2), TINY)
     y = torch.from_numpy(data[1]).long()
-    weights = torch.from_numpy(t.class_weights(data[1], p.class_weight_power))
+    weights = torch.from_numpy(class_weights(data[1], p.class_weight_power))
     with torch.inference_mode():
-        before = float(t.training_loss(untrained(x), y, weights, p))
-        after = float(t.training_loss(model(x), y, weights, p))
+        before = float(training_loss(untrained(x), y, weights, p))
+        after = float(training_loss(model(x), y, weights, p))
     assert after < 0.9 * before
 
 
 def test_resumed_training_equals_an_uninterrupted_run(tmp_path, heldout):
     torch.set_num_threads(1)
-    t = _trainer()
     images, labels = heldout
     data = (images[:2], labels[:2])
     p = _tiny_params(8)
-    t.train(data, data, tmp_path / "whole", p, progress=False)
-    t.train(data, data, tmp_path / "parts", p, stop_step=4, progress=False)
-    t.train(data, data, tmp_path / "parts", p, resume=True, progress=False)
+    train(data, data, tmp_path / "whole", p, progress=False)
+    train(data, data, tmp_path / "parts", p, stop_step=4, progress=False)
+    train(data, data, tmp_path / "parts", p, resume=True, progress=False)
     whole = torch.load(tmp_path / "whole" / "state.pt", weights_only=True)
     parts = torch.load(tmp_path / "parts" / "state.pt", weights_only=True)
     assert whole["step"] == parts["step"] == 8
@@ -346,29 +346,29 @@ def test_resumed_training_equals_an_uninterrupted_run(tmp_path, heldout):
 
 def test_fine_tuning_starts_from_the_saved_network_and_keeps_its_record(tmp_path, heldout):
     torch.set_num_threads(1)
-    t = _trainer()
     images, labels = heldout
     data = (images[:2], labels[:2])
-    t.train(data, data, tmp_path / "first", _tiny_params(4), progress=False,
-            data={"folder": "a"})
+    train(data, data, tmp_path / "first", _tiny_params(4), progress=False,
+          data={"folder": "a"})
     first, first_record = load_model(tmp_path / "first" / "best.pt")
     init = str(tmp_path / "first" / "best.pt")
     p = replace(_tiny_params(4), init=init, seed=5)
-    t.train(data, data, tmp_path / "zero", p, stop_step=0, progress=False)
+    train(data, data, tmp_path / "zero", p, stop_step=0, progress=False)
     start = torch.load(tmp_path / "zero" / "state.pt", weights_only=True)["model"]
     for k, v in first.state_dict().items():  # no step taken: the saved network itself
         torch.testing.assert_close(start[k], v, rtol=0, atol=0)
-    t.train(data, data, tmp_path / "second", p, progress=False, data={"folder": "b"})
+    train(data, data, tmp_path / "second", p, progress=False, data={"folder": "b"})
     _, record = load_model(tmp_path / "second" / "best.pt")
     assert record["train"]["init"] == init and record["data"] == {"folder": "b"}
     assert record["init_record"] == first_record and first_record["data"] == {"folder": "a"}
     other = replace(p, model=SegNetConfig(channels=(4, 8, 8, 16), dilations=(2,)))
     with pytest.raises(ValueError, match="same architecture"):
-        t.train(data, data, tmp_path / "third", other, progress=False)
+        train(data, data, tmp_path / "third", other, progress=False)
 
 
 def test_evaluation_writes_the_whole_chain_of_runs_to_reproduce():
-    ev = _script("eval_classifier")
+    # settings at these defaults are left out of the data set commands
+    defaults = {"size": 256, "terrain_size_m": 24.0, "seed": 60000}
     first = {"train": {"steps": 20000, "batch": 6, "crop_px": 192, "lr": 0.003,
                        "jaccard_weight": 1.0, "focus_fraction": 0.5, "init": None},
              "data": {"folder": "data/a", "terrains": 160, "images": 25, "size": 256,
@@ -377,7 +377,7 @@ def test_evaluation_writes_the_whole_chain_of_runs_to_reproduce():
                         "init": "data/runs/one/best.pt"},
               "data": {**first["data"], "folder": "data/b", "smooth_sand": 0.3},
               "init_record": first}
-    lines = ev.reproduce_commands(second, "data/runs/two", {"folder": "unused"})
+    lines = reproduce_commands(second, "data/runs/two", {"folder": "unused"}, defaults)
     assert lines == [
         "python scripts/make_navcam_dataset.py data/a --terrains 160 --images 25 "
         "--smooth-sand 0.0",
@@ -390,22 +390,21 @@ def test_evaluation_writes_the_whole_chain_of_runs_to_reproduce():
         "--batch 6 --crop 192 --lr 0.001 --jaccard 1.0 --focus 0.5 "
         "--init data/runs/one/best.pt --threads 1  # --resume goes on"]
     # a record from before data sets were recorded falls back to the given folder
-    assert ev.reproduce_commands({"train": first["train"]}, "r", {
-        "folder": "data/c", "terrains": 8, "images": 2})[0] == \
+    assert reproduce_commands({"train": first["train"]}, "r", {
+        "folder": "data/c", "terrains": 8, "images": 2}, defaults)[0] == \
         "python scripts/make_navcam_dataset.py data/c --terrains 8 --images 2"
 
 
 def test_augmentation_keeps_image_and_mask_aligned():
-    t = _trainer()
     # a mask that is a function of the pixel colour: every augmented pixel must agree
     rng = np.random.default_rng(0)
     labels = np.zeros((64, 64), np.uint8)
     labels[:, 32:] = 1
     image = np.where(labels[..., None] == 1, 250, 5).astype(np.uint8).repeat(3, axis=2)
-    p = t.TrainParams(crop_px=48, scale=(0.5, 1.5), brightness=0.0, contrast=0.0,
-                      saturation=0.0, channel_gain=0.0)
+    p = TrainParams(crop_px=48, scale=(0.5, 1.5), brightness=0.0, contrast=0.0,
+                    saturation=0.0, channel_gain=0.0)
     for _ in range(10):
-        x, y = t.augment(image, labels, p, rng)
+        x, y = augment(image, labels, p, rng)
         assert x.shape == (3, 48, 48) and y.shape == (48, 48)
         known = y != UNKNOWN_LABEL
         bright = x[0] > 0.5
@@ -415,32 +414,30 @@ def test_augmentation_keeps_image_and_mask_aligned():
 
 
 def test_focused_crops_hold_their_class():
-    t = _trainer()
     rng = np.random.default_rng(3)
     labels = np.zeros((3, 96, 96), np.uint8)
     labels[0, 70:73, 10:13] = TerrainClass.HOLE  # a 3 x 3 hole in one image only
     labels[1, :, 50:] = TerrainClass.SAND
     image = np.full((96, 96, 3), 128, np.uint8)
-    by_class = t.images_by_class(labels)
+    by_class = images_by_class(labels)
     assert {c: v.tolist() for c, v in by_class.items()} == {
         TerrainClass.SOIL: [0, 1, 2], TerrainClass.SAND: [1], TerrainClass.HOLE: [0]}
-    p = t.TrainParams(crop_px=32, scale=(0.5, 1.5), focus_fraction=1.0)
+    p = TrainParams(crop_px=32, scale=(0.5, 1.5), focus_fraction=1.0)
     drawn = []
     for _ in range(300):
-        i, anchor = t.draw_sample(labels, by_class, p, rng)
+        i, anchor = draw_sample(labels, by_class, p, rng)
         cls = labels[i][anchor]
         drawn.append(int(cls))
-        _, y = t.augment(image, labels[i], p, rng, anchor)
+        _, y = augment(image, labels[i], p, rng, anchor)
         assert (y == int(cls)).any()  # the anchored class is inside the crop
     counts = np.bincount(drawn, minlength=NUM_CLASSES)
     # classes drawn uniformly: ~100 each, though the hole covers 9 of 27,648 pixels
     assert counts[[TerrainClass.SOIL, TerrainClass.SAND, TerrainClass.HOLE]].min() > 70
-    none = t.TrainParams(focus_fraction=0.0)
-    assert all(t.draw_sample(labels, by_class, none, rng)[1] is None for _ in range(20))
+    none = TrainParams(focus_fraction=0.0)
+    assert all(draw_sample(labels, by_class, none, rng)[1] is None for _ in range(20))
 
 
 def test_soft_jaccard_loss_is_one_minus_the_soft_iou():
-    t = _trainer()
     target = torch.tensor([[[0, 0, 1, UNKNOWN_LABEL]]])  # (1, 1, 4)
     p1 = torch.tensor([0.2, 0.6, 0.9, 0.5])  # softmax probability of class 1 per pixel
     logits = torch.zeros(1, NUM_CLASSES, 1, 4)
@@ -450,20 +447,20 @@ def test_soft_jaccard_loss_is_one_minus_the_soft_iou():
     # class 0 over the 3 labelled pixels: inter 0.8 + 0.4, union (0.8+0.4+0.1) + 2 - inter
     iou0 = 1.2 / (1.3 + 2 - 1.2)
     iou1 = 0.9 / (1.7 + 1 - 0.9)
-    loss = t.soft_jaccard_loss(logits, target)
+    loss = soft_jaccard_loss(logits, target)
     assert float(loss) == pytest.approx(1.0 - (iou0 + iou1) / 2, rel=1e-5)
     confident = torch.full((1, NUM_CLASSES, 1, 4), -30.0)
     confident[0, 0, 0, :2] = confident[0, 1, 0, 2] = 30.0
-    assert float(t.soft_jaccard_loss(confident, target)) < 1e-6
-    assert float(t.soft_jaccard_loss(logits, torch.full_like(target, UNKNOWN_LABEL))) == 0.0
+    assert float(soft_jaccard_loss(confident, target)) < 1e-6
+    assert float(soft_jaccard_loss(logits, torch.full_like(target, UNKNOWN_LABEL))) == 0.0
 
 
 # ---- integration: the classifier labels the Navcam map --------------------------------
 def test_learned_labels_reach_the_navcam_map(shipped):
+    from marstta.core.rover import RoverSpec
     from marstta.envs import SceneSettings, build_scene, generate_terrain, terrain_texture
     from marstta.envs.navcam import NavcamParams, set_rover_pose
     from marstta.envs.navcam_mapper import NavcamMapper, NavcamMapperParams
-    from marstta.envs.rover import GEOMETRY
 
     mujoco = importlib.import_module("mujoco")  # after marstta.envs: it picks the GL backend
 
@@ -476,7 +473,7 @@ def test_learned_labels_reach_the_navcam_map(shipped):
                           np.random.default_rng(0))
     try:
         ground = float(scene.physics_terrain.height_at(np.array([6.0, 6.0])))
-        set_rover_pose(scene.model, data, np.array([6.0, 6.0, ground + GEOMETRY.ride_height_m]),
+        set_rover_pose(scene.model, data, np.array([6.0, 6.0, ground + RoverSpec().ride_height_m]),
                        0.3)
         grid = mapper.update(labeller=shipped)
     finally:

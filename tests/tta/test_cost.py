@@ -110,8 +110,8 @@ def test_unknown_class_id_and_bad_arguments_raise():
 @pytest.mark.parametrize(
     "field,value",
     [
-        ("window", 4),
-        ("window", 1),
+        ("window_m", 0.0),
+        ("window_m", np.nan),
         ("weight_slope", 0.6),
         ("weight_step", -0.1),
         ("slope_threshold_deg", np.nan),
@@ -125,6 +125,16 @@ def test_unknown_class_id_and_bad_arguments_raise():
 def test_params_validation_names_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         TTAParams(**{field: value})
+
+
+def test_the_window_is_metres_made_odd_cells_at_each_resolution():
+    p = TTAParams()
+    # the paper's 25 cells at 0.02 m; the env's maps at 0.05 m and 0.1 m
+    assert [p.window_cells(r) for r in (0.02, 0.05, 0.1, 1.0)] == [25, 11, 5, 3]
+    assert TTAParams(window_m=0.3).window_cells(0.1) == 3
+    assert TTAParams(window_m=0.7).window_cells(0.1) == 7
+    f = terrain_features(np.zeros((30, 30), np.float32), 0.05, params=p)
+    assert f.window == 11
 
 
 def test_semantic_cost_entry_is_named():

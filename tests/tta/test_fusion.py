@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from marstta.core.classes import UNKNOWN_LABEL
 from marstta.tta import (
     SPREAD,
     CloudFilterParams,
@@ -19,7 +20,6 @@ from marstta.tta import (
     project_to_grid,
     voxel_downsample,
 )
-from marstta.tta.classes import UNKNOWN_LABEL
 
 RES = 0.1
 SHAPE = (40, 50)

@@ -16,28 +16,28 @@ heading ``yaw + pi``, and the steering angle of the rear-frame curvature negated
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from marstta.tta.validation import positive, unit_interval
+from marstta.core.rover import RoverSpec
+from marstta.core.validation import positive, unit_interval
 
 
 @dataclass(frozen=True)
 class PursuitParams:
     """Pure pursuit settings.
 
-    ``lookahead_m`` 1.5 (one rover length); ``wheelbase_m`` L = 1.5 and
-    ``min_turn_radius_m`` R_mr = 5 (Table 3); ``cruise_speed`` 1.0 and
+    ``rover`` the vehicle (L and R_mr of Table 3); ``lookahead_m`` 1.5 (one rover
+    length of the default rover); ``cruise_speed`` 1.0 and
     ``turn_speed`` 0.5 (fractions of the top speed, on a straight and at full lock);
     ``slowdown_m`` 2.0: the speed ramps down over the last metres of a leg, not
     below ``min_speed`` 0.3; ``cusp_tolerance_m`` 0.3: a leg ends when the rover is
     this close to its last point.
     """
 
+    rover: RoverSpec = field(default_factory=RoverSpec)
     lookahead_m: float = 1.5
-    wheelbase_m: float = 1.5
-    min_turn_radius_m: float = 5.0
     cruise_speed: float = 1.0
     turn_speed: float = 0.5
     slowdown_m: float = 2.0
@@ -45,19 +45,14 @@ class PursuitParams:
     cusp_tolerance_m: float = 0.3
 
     def __post_init__(self) -> None:
+        if not isinstance(self.rover, RoverSpec):
+            raise ValueError(f"rover must be a RoverSpec, got {type(self.rover).__name__}")
         positive("lookahead_m", self.lookahead_m)
-        positive("wheelbase_m", self.wheelbase_m)
-        positive("min_turn_radius_m", self.min_turn_radius_m)
         unit_interval("cruise_speed", self.cruise_speed)
         unit_interval("turn_speed", self.turn_speed)
         positive("slowdown_m", self.slowdown_m)
         unit_interval("min_speed", self.min_speed)
         positive("cusp_tolerance_m", self.cusp_tolerance_m)
-
-    @property
-    def max_steer_rad(self) -> float:
-        """theta_ma of eq 16."""
-        return math.atan(self.wheelbase_m / self.min_turn_radius_m)
 
 
 def split_at_cusps(path: np.ndarray) -> list[tuple[np.ndarray, float]]:
@@ -147,7 +142,7 @@ class PurePursuit:
         alpha = math.atan2(dy, dx) - facing
         alpha = math.atan2(math.sin(alpha), math.cos(alpha))
         curvature = 2.0 * math.sin(alpha) / dist
-        steer = leg.direction * math.atan(curvature * pp.wheelbase_m) / pp.max_steer_rad
+        steer = leg.direction * pp.rover.steer_angle(curvature) / pp.rover.max_steer_rad
         steer = max(-1.0, min(1.0, steer))
         speed = pp.cruise_speed + (pp.turn_speed - pp.cruise_speed) * abs(steer)
         if abs(alpha) > math.pi / 2:  # target behind: turn at the slow speed

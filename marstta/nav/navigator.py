@@ -4,7 +4,7 @@ A :class:`Navigator` drives ``MarsTTA-v0`` through its own action space. At ever
 replan it recomputes the cost map with the rover's current pitch and roll (paper
 eq 11), plans from the current pose to the goal with a planner of
 :mod:`marstta.planners`, and follows the path with
-:class:`marstta.planners.controller.PurePursuit`. It replans after
+:class:`marstta.nav.pursuit.PurePursuit`. It replans after
 ``replan_distance_m`` of driving, when it strays more than ``max_deviation_m`` from
 the path, when the map changes under the path, and when progress stalls.
 
@@ -25,12 +25,12 @@ from typing import Any
 import numpy as np
 from scipy.ndimage import binary_dilation
 
+from marstta.core.grid import ELEVATION, LABEL
+from marstta.core.validation import integer_at_least, positive
+from marstta.envs.perception import PERCEPTIONS
+from marstta.nav.pursuit import PurePursuit, PursuitParams
 from marstta.planners import PlannerParams, plan
-from marstta.planners.controller import PurePursuit, PursuitParams
-from marstta.tta import MAX_PASSABLE_COST, TTAParams, gep_cost, world_to_cell
-from marstta.tta.validation import integer_at_least, positive
-
-from .perception import PERCEPTIONS
+from marstta.tta import MAX_PASSABLE_COST, TerrainFeatures, TTAParams, gep_cost, terrain_features
 
 
 def pose_from_state(state: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -46,8 +46,11 @@ class NavigatorParams:
 
     ``planner`` a name of :func:`marstta.planners.available_planners`; ``semantic``
     True plans on the TTA-GEP cost with terrain classes, False on geometry alone.
-    ``tta`` the thresholds, weights and class costs of the cost (the features and
-    their window come with the env's perceived map). The ground under the
+    ``tta`` the thresholds, weights and class costs of the cost; the features come with
+    the env's perceived map, and are recomputed when ``tta``'s ``window_m`` or
+    ``min_valid_fraction`` differ from the map's analysis. The rover (footprint, R_mr) is
+    the env's: :meth:`Navigator.reset` puts ``env.rover`` into ``planner_params`` and
+    ``pursuit``. The ground under the
     rover's footprint (plus ``clear_margin_m``) at the start and at the goal is never
     impassable to the planner: the rover is already there, and the attitude check
     would otherwise lock it in.
@@ -117,10 +120,14 @@ class Navigator:
         self._goal = np.asarray(base.goal, dtype=np.float64)
         self._dt = float(base.config.control_dt_s)
         self._env = base
+        self._rover = base.rover
+        self._planner_params = replace(self.params.planner_params, rover=base.rover)
+        self._pursuit_params = replace(self.params.pursuit, rover=base.rover)
         self.gave_up = False
         self.path = None
         self._approach = False
         self._static_version = -1
+        self._features_version = -1
         self._pursuit: PurePursuit | None = None
         self._failures = 0
         self.planning_time_s = 0.0
@@ -145,39 +152,56 @@ class Navigator:
     def stats(self) -> dict[str, float]:
         return {"planning_time_s": self.planning_time_s, "replans": self.replans}
 
+    def _features(self) -> TerrainFeatures:
+        """The terrain features of the current map with this navigator's ``tta`` window and
+        valid fraction: the map's own when they agree, else recomputed (cached per map
+        version)."""
+        m, tta = self._map, self.params.tta
+        if (tta.window_cells(m.grid.resolution) == m.features.window
+                and tta.min_valid_fraction == m.params.min_valid_fraction):
+            return m.features
+        if self._features_version != m.version:
+            self._own_features = terrain_features(m.grid[ELEVATION], m.grid.resolution,
+                                                  params=tta)
+            self._features_version = m.version
+        return self._own_features
+
     def _zero_attitude_cost(self) -> np.ndarray:
         """The cost of the current map without the attitude check, cached per map version."""
         m = self._map
         if self._static_version != m.version:
-            p = self.params
-            self._static_cost = gep_cost(m.features, m.labels if p.semantic else None, p.tta)
+            self._static_cost = gep_cost(self._features(), self._labels(), self.params.tta)
             self._static_version = m.version
         return self._static_cost
 
+    def _labels(self) -> np.ndarray | None:
+        """The map's labels when the cost is semantic and the map has labels, else None."""
+        grid = self._map.grid
+        return grid[LABEL] if self.params.semantic and LABEL in grid else None
+
     def _clear_to_goal(self, xy: np.ndarray) -> bool:
         """True when a rover-wide band from ``xy`` to the goal crosses no impassable cell."""
-        p = self.params
         d = self._goal - xy
-        n = max(2, int(np.hypot(*d) / self._map.resolution) + 1)
+        n = max(2, int(np.hypot(*d) / self._map.grid.resolution) + 1)
         side = np.array([-d[1], d[0]]) / max(float(np.hypot(*d)), 1e-9)
-        half = p.planner_params.rover_width_m / 2
+        half = self._rover.width_m / 2
         pts = np.concatenate([xy + np.linspace(0, 1, n)[:, None] * d + o * side
                               for o in (-half, 0.0, half)])
         return not self._any_impassable(pts, outside_blocks=True)
 
     def _approach_command(self, pose: np.ndarray) -> np.ndarray:
         """The last metres: the arc through the goal, forward or backward (see params)."""
-        pp = self.params.pursuit
+        pp, rover = self._pursuit_params, self._rover
         c, s = math.cos(pose[2]), math.sin(pose[2])
         dx, dy = self._goal - pose[:2]
         x, y = c * dx + s * dy, -s * dx + c * dy  # goal in the rover frame
         d2 = x * x + y * y
-        reachable = d2 >= 2.0 * pp.min_turn_radius_m * abs(y)  # arc radius >= R_mr
+        reachable = d2 >= 2.0 * rover.min_turn_radius_m * abs(y)  # arc radius >= R_mr
         if reachable and x != 0.0:
             direction = 1.0 if x > 0.0 else -1.0
             # the arc through the goal has curvature 2 y / d^2 in the rover frame; driven
             # backward the same steering angle traces the same arc
-            steer = math.atan(2.0 * y / d2 * pp.wheelbase_m) / pp.max_steer_rad
+            steer = rover.steer_angle(2.0 * y / d2) / rover.max_steer_rad
             return np.array([direction * pp.min_speed, np.clip(steer, -1.0, 1.0)], np.float32)
         return np.array([-pp.min_speed, 0.0], np.float32)  # back off until an arc exists
 
@@ -187,14 +211,14 @@ class Navigator:
         p = self.params
         if p.inflate_m is not None:
             return p.inflate_m
-        return p.planner_params.rover_width_m / 2 if p.planner == "astar" else 0.0
+        return self._rover.width_m / 2 if p.planner == "astar" else 0.0
 
     def cost_map(self, roll: float, pitch: float) -> np.ndarray:
         """TTA-GEP cost of the planning grid at the current attitude (eq 11), inflated."""
-        p, m = self.params, self._map
-        cost = gep_cost(m.features, m.labels if p.semantic else None, p.tta,
+        p = self.params
+        cost = gep_cost(self._features(), self._labels(), p.tta,
                         attitude=(math.degrees(pitch), math.degrees(roll)))
-        r = int(round(self.inflation_m / self._map.resolution))
+        r = int(round(self.inflation_m / self._map.grid.resolution))
         if r > 0:
             yy, xx = np.ogrid[-r:r + 1, -r:r + 1]
             grown = binary_dilation(cost >= 1.0, structure=xx * xx + yy * yy <= r * r)
@@ -204,11 +228,9 @@ class Navigator:
     def _clear_disk(self, cost: np.ndarray, xy: np.ndarray) -> None:
         m = self._map
         rows, cols = cost.shape
-        pp = self.params.planner_params
-        radius = math.hypot(pp.rover_length_m / 2, pp.rover_width_m / 2) \
-            + pp.footprint_padding_m + self.params.clear_margin_m
-        r = int(math.ceil(radius / m.resolution))
-        r0, c0 = (int(v) for v in world_to_cell(xy, m.resolution, m.origin))
+        radius = self._planner_params.footprint_radius_m + self.params.clear_margin_m
+        r = int(math.ceil(radius / m.grid.resolution))
+        r0, c0 = (int(v) for v in m.grid.world_to_cell(xy))
         rs = slice(max(0, r0 - r), min(rows, r0 + r + 1))
         cs = slice(max(0, c0 - r), min(cols, c0 + r + 1))
         rr, cc = np.ogrid[rs, cs]
@@ -223,14 +245,14 @@ class Navigator:
         self._clear_disk(cost, pose[:2])
         self._clear_disk(cost, self._goal)
         t0 = time.perf_counter()
-        attempts = [p.planner_params]
-        if p.reverse_fallback and not p.planner_params.allow_reverse:
-            attempts.append(replace(p.planner_params, allow_reverse=True))
+        attempts = [self._planner_params]
+        if p.reverse_fallback and not self._planner_params.allow_reverse:
+            attempts.append(replace(self._planner_params, allow_reverse=True))
         poses = np.zeros((0, 3))
         for params in attempts:
             try:
-                result = plan(cost, pose, self._goal, resolution=self._map.resolution,
-                              origin=self._map.origin, planner=p.planner, params=params)
+                result = plan(cost, pose, self._goal, resolution=self._map.grid.resolution,
+                              origin=self._map.grid.origin, planner=p.planner, params=params)
             except ValueError:  # e.g. the rover was pushed off the map edge
                 break
             if result.status in ("ok", "timeout") and len(result.poses) >= 2:
@@ -240,7 +262,7 @@ class Navigator:
         self.replans += 1
         if len(poses) >= 2:
             self.path = poses
-            self._pursuit = PurePursuit(poses, p.pursuit)
+            self._pursuit = PurePursuit(poses, self._pursuit_params)
             self._failures = 0
             self._env.set_planned_path(poses[:, :2])
         else:
@@ -261,7 +283,7 @@ class Navigator:
         map (at zero attitude), or off the map when ``outside_blocks``."""
         m = self._map
         cost = self._zero_attitude_cost()
-        row, col = world_to_cell(xy, m.resolution, m.origin).T
+        row, col = m.grid.world_to_cell(xy).T
         inside = (row >= 0) & (row < cost.shape[0]) & (col >= 0) & (col < cost.shape[1])
         if outside_blocks and not inside.all():
             return True

@@ -49,9 +49,9 @@ import scipy.fft as sfft
 import scipy.ndimage as ndi
 import scipy.sparse as sp
 
-from marstta.tta.classes import TerrainClass
-from marstta.tta.params import TTAParams
-from marstta.tta.validation import non_negative, odd_window, positive, unit_interval
+from marstta.core.classes import TerrainClass
+from marstta.core.validation import non_negative, odd_window, positive, unit_interval
+from marstta.tta.params import PAPER_RESOLUTION_M, TTAParams
 
 from .terrain import Terrain, class_fractions
 
@@ -98,7 +98,9 @@ class TerrainParams:
     sand_lowland_bias: float = 0.5  #: 0 = anywhere, 1 = strongly prefer low ground
     sand_max_slope_deg: float = 6.0  #: slope budget of the relief under sand
     sand_max_roughness_m: float = 0.02  #: curvature-roughness budget under sand
-    sand_window_cells: int = TTAParams().window  #: analysis window the sand must pass
+    #: window (cells of the terrain) the sand must pass: Table 3's 25 cells, kept in cells
+    #: so that every terrain is the one the benchmarks were measured on
+    sand_window_cells: int = TTAParams().window_cells(PAPER_RESOLUTION_M)
     sand_blend_m: float = 0.3  #: width of the blend from sand to the ground around it
     dune_amplitude_m: float = 0.03  #: amplitude of the long dune undulation
     dune_wavelength_m: float = 5.0

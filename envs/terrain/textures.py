@@ -17,11 +17,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.ndimage as ndi
 
-from marstta.tta.classes import NUM_CLASSES, TerrainClass
-from marstta.tta.validation import non_negative, positive, unit_interval
+from marstta.core.classes import NUM_CLASSES, TerrainClass
+from marstta.core.validation import non_negative, positive, unit_interval
 
+from .generation import smooth_noise
 from .terrain import Terrain
-from .terrain_generation import smooth_noise
 
 #: Largest texture generated (texels), a guard against accidental huge images.
 MAX_TEXELS = 64_000_000

@@ -18,22 +18,20 @@ from pathlib import Path
 
 import numpy as np
 
+from marstta.core.classes import CLASS_COLORS, CLASS_NAMES, UNKNOWN_LABEL, TerrainClass
+from marstta.core.rover import RoverSpec
+from marstta.envs.navcam import NavcamParams, set_rover_pose
+from marstta.envs.navcam_mapper import NavcamMapper, NavcamMapperParams
+from marstta.envs.scene import SceneSettings, build_scene
+from marstta.envs.terrain import Terrain, terrain_texture
 from marstta.tta import TTAParams, gep_cost, terrain_features
-from marstta.tta.classes import CLASS_COLORS, CLASS_NAMES, UNKNOWN_LABEL, TerrainClass
 from marstta.tta.classifier import TerrainClassifier
 
-from .navcam import NavcamParams, set_rover_pose
-from .navcam_mapper import NavcamMapper, NavcamMapperParams
-from .rover import GEOMETRY
-from .scene import SceneSettings, build_scene
-from .terrain import Terrain
+from .costmaps import save_cost_comparison
 from .terrain_preview import hillshade
-from .textures import terrain_texture
 
 #: Texture resolution of the scene (m per texel): fine enough for stereo matching.
 TEXEL_M = 0.01
-#: Plane-fit window of the cost figure (m): about a wheel pair, as the env uses.
-COST_WINDOW_M = 0.5
 #: Margin (m) around the mapped area in the map pictures.
 CROP_MARGIN_M = 0.5
 
@@ -53,18 +51,16 @@ def build_navcam_map(terrain: Terrain, poses: list[tuple[float, float, float]],
     The caller closes the returned mapper; its ``last_frame`` and ``last_cloud`` are
     those of the last pose.
     """
-    import mujoco  # after marstta.envs, which picks the GL backend
-
     params = NavcamMapperParams(oracle_labels="pixels") if params is None else params
     side = max(params.navcam.width, params.navcam.height)
     scene = build_scene(terrain, SceneSettings(offscreen_size=max(side, 16)),
                         terrain_texture(terrain, texel_size_m=TEXEL_M))
-    data = mujoco.MjData(scene.model)
+    data = scene.new_data()
     mapper = NavcamMapper(scene.model, data, scene.physics_terrain, params,
                           np.random.default_rng(0) if rng is None else rng)
     for x, y, yaw in poses:
         ground = float(scene.physics_terrain.height_at(np.array([x, y])))
-        set_rover_pose(scene.model, data, np.array([x, y, ground + GEOMETRY.ride_height_m]),
+        set_rover_pose(scene.model, data, np.array([x, y, ground + RoverSpec().ride_height_m]),
                        yaw)
         mapper.update(labeller)
     return mapper
@@ -180,13 +176,12 @@ def save_stereo_figure(mapper: NavcamMapper, path: Path) -> Path:
 
 def save_cost_figure(mapper: NavcamMapper, path: Path) -> Path:
     """Figure 6 analog: geometry-only vs TTA-GEP cost of the built map (cropped)."""
-    from marstta.demo import save_cost_comparison
 
     g = mapper.grid
-    window = max(3, 2 * int(round(COST_WINDOW_M / g.resolution / 2.0)) + 1)
-    params = TTAParams(window=window)
+    params = TTAParams()
+    window = params.window_cells(g.resolution)
     feats = terrain_features(g["elevation"], g.resolution, params=params)
-    labels = g["label"].astype(np.uint8)
+    labels = g["label"]
     known = np.isfinite(g["elevation"])
     geometry = np.where(known, gep_cost(feats, None, params), np.nan)
     gep = np.where(known, gep_cost(feats, labels, params), np.nan)

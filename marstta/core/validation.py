@@ -6,6 +6,7 @@ reported where it enters instead of deep inside a kernel.
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -85,3 +86,21 @@ def grid_array(name: str, array: np.ndarray, *, allow_nan: bool = True) -> np.nd
         if not allow_nan and np.isnan(a).any():
             raise ValueError(f"{name} holds NaN values")
     return a
+
+
+def parse_assignments(items: list[str], flag: str) -> dict:
+    """``["a=1", "b=[1, 2]", "c=x"]`` -> ``{"a": 1, "b": [1, 2], "c": "x"}``.
+
+    Values are read as JSON where they are JSON, else kept as strings; the objects
+    they are passed to validate them.
+    """
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ValueError(f"{flag} expects NAME=VALUE, got {item!r}")
+        try:
+            out[name.strip()] = json.loads(value)
+        except ValueError:
+            out[name.strip()] = value
+    return out

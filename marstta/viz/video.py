@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .costmaps import cost_colormap
+
 
 def write_video(frames: list[np.ndarray], path: Path, fps: int) -> Path:
     """Write uint8 (H, W, 3) frames as .gif (Pillow) or .mp4 (OpenCV); returns ``path``."""
@@ -37,7 +39,6 @@ def write_video(frames: list[np.ndarray], path: Path, fps: int) -> Path:
 def cost_image(cost: np.ndarray, known: np.ndarray | None = None) -> np.ndarray:
     """uint8 (rows, cols, 3) picture of a [0, 1] cost map (red = impassable, grey = unknown),
     row 0 at the top (image order), from a map whose row 0 is the lowest y."""
-    from marstta.demo import cost_colormap
 
     below_one = float(np.nextafter(np.float32(1), np.float32(0)))
     rgb = (cost_colormap()(np.clip(cost, 0.0, below_one) / below_one)[..., :3] * 255)

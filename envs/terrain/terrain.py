@@ -1,6 +1,6 @@
 """The :class:`Terrain` object: a heightfield with an aligned S5Mars class map.
 
-Grid conventions are those of :mod:`marstta.tta.grid_map`: row index along +y,
+Grid conventions are those of :mod:`marstta.core.grid`: row index along +y,
 column index along +x, ``origin`` is the world (x, y) of the lower-left corner of
 cell (0, 0), so cell (r, c) covers ``[ox + c*res, ox + (c+1)*res) x [oy + r*res,
 oy + (r+1)*res)`` and its height is the height at the cell centre.
@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from marstta.tta.classes import CLASS_NAMES, NUM_CLASSES, check_labels
-from marstta.tta.validation import finite, positive
+from marstta.core.classes import CLASS_NAMES, NUM_CLASSES, check_labels
+from marstta.core.validation import finite, positive
 
 #: Version of the ``.npz`` terrain file layout written by :meth:`Terrain.save`.
 FORMAT_VERSION = 1

@@ -3,8 +3,10 @@
 Conventions (shared by every module): row index along +y, column index along +x,
 ``origin`` is the world (x, y) of the lower-left corner of cell (0, 0), so cell
 (r, c) covers ``[ox + c*res, ox + (c+1)*res) x [oy + r*res, oy + (r+1)*res)`` and
-its centre is ``(ox + (c + 0.5) res, oy + (r + 0.5) res)``. Layers are float32
-arrays of shape ``(rows, cols)``; NaN means unknown.
+its centre is ``(ox + (c + 0.5) res, oy + (r + 0.5) res)``; a world point belongs to the
+cell ``floor((p - origin) / res)`` (:func:`world_to_cell`, the one conversion). Layers are
+arrays of shape ``(rows, cols)``, each with its own dtype (:data:`LAYER_DTYPES`, float32
+otherwise, NaN meaning unknown; labels are uint8 class ids, ``UNKNOWN_LABEL`` unknown).
 """
 
 from __future__ import annotations
@@ -23,6 +25,16 @@ SLOPE = "slope_deg"
 ROUGHNESS = "roughness_m"
 STEP = "step_m"
 COST = "cost"
+
+#: dtype of the layers that are not float32.
+LAYER_DTYPES: dict[str, type] = {LABEL: np.uint8}
+
+
+def odd_cells(length_m: float, resolution: float) -> int:
+    """The odd number of cells (at least 3) whose span is closest to ``length_m``:
+    ``2 round(length_m / (2 resolution)) + 1``, for windows centred on a cell."""
+    half = positive("length_m", length_m) / (2.0 * positive("resolution", resolution))
+    return max(3, 2 * int(round(half)) + 1)
 
 
 def world_to_cell(
@@ -60,7 +72,7 @@ def cell_to_world(
 
 
 class GridMap:
-    """Named float32 layers over one regular grid.
+    """Named layers over one regular grid, each with its dtype (float32 by default).
 
     Parameters
     ----------
@@ -86,29 +98,33 @@ class GridMap:
         self._layers: dict[str, np.ndarray] = {}
 
     @classmethod
-    def from_elevation(
-        cls,
-        elevation: np.ndarray,
-        resolution: float,
-        origin: tuple[float, float] = (0.0, 0.0),
-    ) -> GridMap:
-        """A map whose ``elevation`` layer is a copy of ``elevation`` (rows, cols), metres."""
-        elevation = np.asarray(elevation)
-        m = cls(elevation.shape, resolution, origin)
-        m[ELEVATION] = elevation
+    def from_layers(cls, resolution: float, origin: tuple[float, float] = (0.0, 0.0),
+                    **layers: np.ndarray) -> GridMap:
+        """A map holding copies of ``layers`` (name -> (rows, cols) array, all one shape)."""
+        if not layers:
+            raise ValueError("from_layers needs at least one layer")
+        m = cls(np.shape(next(iter(layers.values()))), resolution, origin)
+        for name, values in layers.items():
+            m[name] = values
         return m
 
     # ---- layers -------------------------------------------------------------------
+    @staticmethod
+    def dtype_of(name: str) -> np.dtype:
+        """The dtype of layer ``name``: :data:`LAYER_DTYPES`, else float32."""
+        return np.dtype(LAYER_DTYPES.get(name, np.float32))
+
     def add_layer(self, name: str, fill: float = np.nan) -> np.ndarray:
         """Create (or reset) layer ``name`` filled with ``fill`` and return it."""
-        self._layers[name] = np.full(self.shape, fill, dtype=np.float32)
+        self._layers[name] = np.full(self.shape, fill, dtype=self.dtype_of(name))
         return self._layers[name]
 
     def __setitem__(self, name: str, values: np.ndarray) -> None:
+        """Set layer ``name`` to a copy of ``values`` (rows, cols) in the layer's dtype."""
         values = np.asarray(values)
         if values.shape != self.shape:
             raise ValueError(f"layer {name!r} must have shape {self.shape}, got {values.shape}")
-        self._layers[name] = values.astype(np.float32, copy=True)
+        self._layers[name] = values.astype(self.dtype_of(name), copy=True)
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -143,9 +159,22 @@ class GridMap:
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """Boolean mask (...) of the world points ``xy`` (..., 2) that fall inside the map."""
-        rc = self.world_to_cell(xy)
+        return self._inside(self.world_to_cell(xy))
+
+    def _inside(self, rc: np.ndarray) -> np.ndarray:
+        """Boolean mask (...) of the (..., 2) cell indices that lie in the map."""
         return ((rc[..., 0] >= 0) & (rc[..., 0] < self.shape[0])
                 & (rc[..., 1] >= 0) & (rc[..., 1] < self.shape[1]))
+
+    def sample(self, name: str, xy: np.ndarray, fill: float = np.nan) -> np.ndarray:
+        """Values (...) of layer ``name`` in the cells of the world points ``xy`` (..., 2),
+        ``fill`` (cast to the layer's dtype) for points outside the map."""
+        layer = self[name]
+        rc = self.world_to_cell(xy)
+        inside = self._inside(rc)
+        out = np.full(rc.shape[:-1], fill, dtype=layer.dtype)
+        out[inside] = layer[rc[..., 0][inside], rc[..., 1][inside]]
+        return out
 
     def __repr__(self) -> str:
         return (f"GridMap(shape={self.shape}, resolution={self.resolution}, "

@@ -17,20 +17,26 @@ name               agent
 ``hybrid_gep``     hybrid A* on the TTA-GEP cost: the paper's method
 ``ppo``            the shipped PPO policy (:mod:`marstta.rl`), loaded on first use
 =================  ==================================================================
+
+Agents of other packages (``ppo`` among them) are plugins: an installed distribution
+declares ``name = "module:factory"`` in the ``marstta.agents`` entry-point group (see
+``pyproject.toml``), and the module is imported only when the agent is made, so that
+listing agents does not import torch.
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 from collections.abc import Callable
 from dataclasses import replace
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any, Protocol
 
 import numpy as np
 
+from marstta.core.rover import RoverSpec
+
 from .navigator import Navigator, NavigatorParams, pose_from_state
-from .rover import GEOMETRY
 
 
 class Agent(Protocol):
@@ -67,10 +73,11 @@ def make_agent(name: str, perception: str = "ground_truth", **options: Any) -> A
     return _AGENTS[name](perception=perception, **options)
 
 
-def steer_toward(bearing_rad: float | np.ndarray, gain: float = 2.0) -> float | np.ndarray:
+def steer_toward(bearing_rad: float | np.ndarray, rover: RoverSpec,
+                 gain: float = 2.0) -> float | np.ndarray:
     """The straight-to-goal steering law: command in [-1, 1] proportional to the goal's
-    bearing (rad, left positive), full lock from ``max_steer / gain`` on."""
-    return np.clip(gain * np.asarray(bearing_rad) / GEOMETRY.max_steer_rad, -1.0, 1.0)
+    bearing (rad, left positive), full lock from ``rover.max_steer_rad / gain`` on."""
+    return np.clip(gain * np.asarray(bearing_rad) / rover.max_steer_rad, -1.0, 1.0)
 
 
 class StraightToGoal:
@@ -82,12 +89,13 @@ class StraightToGoal:
 
     def reset(self, env: Any, obs: dict, info: dict) -> None:
         self._goal = np.asarray(env.unwrapped.goal, dtype=np.float64)
+        self._rover = env.unwrapped.rover
 
     def act(self, obs: dict, info: dict) -> np.ndarray:
         pose, _, _ = pose_from_state(obs["state"])
         bearing = math.atan2(self._goal[1] - pose[1], self._goal[0] - pose[0]) - pose[2]
         bearing = math.atan2(math.sin(bearing), math.cos(bearing))
-        return np.array([1.0, steer_toward(bearing, self.gain)], np.float32)
+        return np.array([1.0, steer_toward(bearing, self._rover, self.gain)], np.float32)
 
     def stats(self) -> dict[str, float]:
         return {"planning_time_s": 0.0, "replans": 0}
@@ -101,13 +109,15 @@ def _navigator(planner: str, semantic: bool) -> AgentFactory:
     return factory
 
 
-def _lazy(path: str) -> AgentFactory:
-    """A factory imported on first use (``"module:function"``), so that importing the
-    agents does not import torch."""
+#: Entry-point group of agent plugins.
+PLUGIN_GROUP = "marstta.agents"
+
+
+def _plugin(entry: EntryPoint) -> AgentFactory:
+    """A factory that imports ``entry``'s module on first use."""
 
     def factory(**options: Any) -> Agent:
-        module, _, name = path.partition(":")
-        return getattr(importlib.import_module(module), name)(**options)
+        return entry.load()(**options)
 
     return factory
 
@@ -117,4 +127,6 @@ register_agent("astar_geom", _navigator("astar", semantic=False))
 register_agent("astar_gep", _navigator("astar", semantic=True))
 register_agent("hybrid_geom", _navigator("hybrid_astar", semantic=False))
 register_agent("hybrid_gep", _navigator("hybrid_astar", semantic=True))
-register_agent("ppo", _lazy("marstta.rl.agent:make_ppo_agent"))
+for _entry in entry_points(group=PLUGIN_GROUP):
+    if _entry.name not in _AGENTS:
+        register_agent(_entry.name, _plugin(_entry))

@@ -9,9 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from marstta.tta.classes import CLASS_COLORS, CLASS_NAMES, TerrainClass
-
-from .terrain import Terrain
+from marstta.core.classes import CLASS_COLORS, CLASS_NAMES, TerrainClass
+from marstta.envs.terrain import Terrain
 
 #: Hypsometric tint from the lowest to the highest ground (RGB in [0, 1]).
 _LOW, _HIGH = np.array([0.42, 0.25, 0.16]), np.array([0.95, 0.80, 0.62])

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from marstta.planners.controller import PurePursuit, PursuitParams, split_at_cusps
+from marstta.nav.pursuit import PurePursuit, PursuitParams, split_at_cusps
 
 
 def simulate(path, pose, steps=400, dt=0.2, v_max=0.3, params=None):
@@ -17,7 +17,7 @@ def simulate(path, pose, steps=400, dt=0.2, v_max=0.3, params=None):
     for _ in range(steps):
         speed, steer = ctrl.command(np.array([x, y, yaw]))
         v = speed * v_max
-        k = math.tan(steer * pp.max_steer_rad) / pp.wheelbase_m
+        k = math.tan(steer * pp.rover.max_steer_rad) / pp.rover.length_m
         x += v * math.cos(yaw) * dt
         y += v * math.sin(yaw) * dt
         yaw += v * k * dt

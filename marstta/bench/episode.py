@@ -17,9 +17,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from marstta.nav.agents import Agent, make_agent
 from marstta.planners import PlannerParams, plan
-
-from .agents import Agent, make_agent
 
 #: Trajectory points are stored every this many control steps.
 TRACE_EVERY = 5
@@ -33,11 +32,10 @@ def reference_length(env: Any) -> float:
     """
     base = env.unwrapped
     truth = base.ground_truth
-    start = base.data.xpos[base.model.body("chassis").id, :2]
+    start = base.rover_pose()[:2]
     straight = float(np.hypot(*(base.goal - start)))
     try:
-        result = plan(truth.cost, (start[0], start[1], 0.0), base.goal,
-                      resolution=truth.resolution, origin=truth.origin, planner="astar",
+        result = plan(truth.grid, (start[0], start[1], 0.0), base.goal, planner="astar",
                       params=PlannerParams(cost_weight=0.0, max_time_s=5.0))
     except ValueError:  # start or goal on ground the analysis forbids
         return straight
@@ -48,7 +46,7 @@ def rollout(env: Any, agent: Agent, seed: int, options: dict | None = None) -> d
     """Run one episode of ``agent`` in ``env`` (a ``gym.make``'d MarsTTA-v0); its scores."""
     obs, info = env.reset(seed=seed, options=options)
     base = env.unwrapped
-    start = base.data.xpos[base.model.body("chassis").id, :2].copy()
+    start = base.rover_pose()[:2]
     goal = np.asarray(base.goal, dtype=np.float64).copy()
     reference = reference_length(env)
     agent.reset(env, obs, info)

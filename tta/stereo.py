@@ -28,9 +28,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from marstta.tta.validation import non_negative, positive
+from marstta.core.validation import non_negative, positive
 
-from .navcam import StereoRig, make_pose
+from .camera import StereoRig, make_pose
 
 
 @dataclass(frozen=True)
