@@ -3,9 +3,9 @@ Navcam rendering, ``MarsTTA-v0`` and its task sampling. The only package that im
 MuJoCo."""
 
 from . import rendering as rendering  # first: picks the GL backend before mujoco loads
-from .mars_env import MarsTTAConfig as MarsTTAConfig
+from .config import MarsTTAConfig as MarsTTAConfig
+from .config import RewardWeights as RewardWeights
 from .mars_env import MarsTTAEnv as MarsTTAEnv
-from .mars_env import RewardWeights as RewardWeights
 from .navcam import NavcamFrame as NavcamFrame
 from .navcam import NavcamParams as NavcamParams
 from .navcam import NavcamRenderer as NavcamRenderer

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import os
 from collections import deque
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -15,18 +15,18 @@ import numpy as np
 from gymnasium import spaces, utils
 
 from marstta.core.grid import COST, ELEVATION, LABEL, GridMap
-from marstta.core.rover import RoverSpec
-from marstta.core.validation import non_negative, positive
-from marstta.tta.classifier import CLASSIFIER_MODES, make_classifier
+from marstta.planners import PlannerParams, plan
+from marstta.tta.classifier import make_classifier
 from marstta.tta.stereo import StereoParams
 
 from . import rendering
+from .config import MarsTTAConfig
 from .navcam import NavcamParams
 from .navcam_mapper import NavcamMapperParams
-from .perception import PERCEPTIONS, GroundTruthMap, NavcamMap
+from .perception import GroundTruthMap, NavcamMap
 from .rover import MARS_GRAVITY, STEERED, WHEELS, check_model, wheel_commands
 from .scene import MAX_TEXTURE_SIDE, Scene, SceneSettings, build_scene
-from .tasks import TaskSampler
+from .tasks import Task, TaskSampler
 from .terrain import Terrain, generate_terrain, terrain_texture
 from .terramechanics import WheelParams, WheelSoil
 
@@ -43,142 +43,13 @@ NAVCAM_TEXEL_M = 0.02
 #: Contact faces steeper than this (degrees from horizontal) count as obstacle faces.
 IMPACT_FACE_DEG = 45.0
 
+#: Limits of the reference plan that admits a ``crossing`` task (expansions bound it, so
+#: a task does not depend on the machine's speed; the time is a guard).
+REFERENCE_EXPANSIONS = 300_000
+REFERENCE_TIME_S = 60.0
 
-@dataclass(frozen=True)
-class RewardWeights:
-    """Reward terms (see :class:`MarsTTAEnv`)."""
-
-    progress_per_m: float = 1.0
-    time_per_s: float = 0.05
-    collision: float = 1.0
-    rollover: float = 10.0
-    entrapment: float = 10.0
-    success: float = 10.0
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            non_negative(f.name, getattr(self, f.name))
-
-
-@dataclass(frozen=True)
-class MarsTTAConfig:
-    """Every setting of the environment, with its default (SI units, ``_deg`` degrees)."""
-
-    #: procedural terrain: side (m), grid resolution (m), preset
-    terrain_size_m: float = 40.0
-    terrain_resolution_m: float = 0.05
-    difficulty: str = "medium"
-    #: draw a new terrain on every reset (else keep the current one)
-    new_terrain_each_reset: bool = True
-    #: physics: heightfield resolution (m), step (s), control period (s)
-    physics_resolution_m: float = 0.05
-    timestep_s: float = 0.02
-    control_dt_s: float = 0.2
-    settle_s: float = 1.0
-    #: the rover: dimensions (checked against the MJCF), R_mr and top speed
-    rover: RoverSpec = field(default_factory=RoverSpec)
-    #: task: start-goal distance range (m), goal radius (m), keep-out from the map edge (m)
-    goal_distance_min_m: float = 8.0
-    goal_distance_max_m: float = 15.0
-    goal_tolerance_m: float = 0.5
-    edge_margin_m: float = 2.0
-    clearance_m: float = 1.0  # > the footprint half-diagonal (0.9 m): a start the rover fits
-    #: start and goal are joined by ground this clear of impassable cells (half a width+)
-    corridor_clearance_m: float = 0.6
-    #: termination limits
-    roll_limit_deg: float = 30.0
-    pitch_limit_deg: float = 30.0
-    entrapment_window_s: float = 10.0
-    entrapment_progress_m: float = 0.1
-    entrapment_min_throttle: float = 0.5
-    entrapment_min_slip: float = 0.5
-    #: a wheel impact: a push on a steep face above this multiple of the static wheel load
-    impact_load_factor: float = 1.0
-    #: contacts of one source closer in time than this (s) are one collision
-    collision_debounce_s: float = 1.0
-    #: egocentric map patch: cells per side, cell size (m); cost map resolution (m)
-    map_patch_cells: int = 32
-    map_patch_resolution_m: float = 0.15
-    cost_map_resolution_m: float = 0.1
-    #: what the observation's map patch (and planning agents) see: "ground_truth" (the
-    #: privileged terrain) or "navcam" (the map built from Navcam stereo pairs, one pair
-    #: every ``navcam_map_every`` control steps at ``navcam_map_px`` pixels)
-    perception: str = "ground_truth"
-    navcam_map_every: int = 5
-    navcam_map_px: int = 512
-    #: stereo points farther than this (m) are not mapped: depth error grows as range^2
-    navcam_range_m: float = 7.0
-    #: labels of the Navcam map (marstta.tta.CLASSIFIER_MODES): "oracle" (each point
-    #: labelled by the terrain under it), "learned" (the segmentation network on each
-    #: left image; needs torch), "none" (geometry only); ``classifier_weights`` a
-    #: ``.pt`` file for "learned" (None: the shipped network)
-    classifier: str = "oracle"
-    classifier_weights: str | None = None
-    #: Navcam images in the observation, and their size (pixels)
-    navcam_images: bool = False
-    navcam_width: int = 256
-    navcam_height: int = 256
-    #: size of rgb_array / depth_array frames
-    render_width: int = 640
-    render_height: int = 480
-    reward: RewardWeights = field(default_factory=RewardWeights)
-
-    @classmethod
-    def with_overrides(cls, base: MarsTTAConfig | None = None, **overrides: Any) -> MarsTTAConfig:
-        """``base`` (default: the defaults) with ``overrides``; an unknown name or a bad
-        value raises ``ValueError``. ``rover`` and ``reward`` may be given as dicts of
-        their fields (as JSON command lines do), which override the base's."""
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(overrides) - names)
-        if unknown:
-            raise ValueError(f"unknown MarsTTAEnv arguments {unknown}; valid are {sorted(names)}")
-        base = cls() if base is None else base
-        for name in ("rover", "reward"):
-            value = overrides.get(name)
-            if isinstance(value, dict):
-                inner = getattr(base, name)
-                valid = {f.name for f in fields(inner)}
-                if set(value) - valid:
-                    raise ValueError(f"unknown {name} fields {sorted(set(value) - valid)}; "
-                                     f"valid are {sorted(valid)}")
-                overrides[name] = replace(inner, **value)
-        return replace(base, **overrides)
-
-    def __post_init__(self) -> None:
-        for name in ("terrain_size_m", "terrain_resolution_m", "physics_resolution_m",
-                     "timestep_s", "control_dt_s", "goal_distance_min_m",
-                     "goal_tolerance_m", "roll_limit_deg", "pitch_limit_deg",
-                     "entrapment_window_s", "entrapment_progress_m", "impact_load_factor",
-                     "collision_debounce_s", "navcam_range_m",
-                     "map_patch_resolution_m", "cost_map_resolution_m"):
-            positive(name, getattr(self, name))
-        for name in ("settle_s", "edge_margin_m", "clearance_m", "corridor_clearance_m",
-                     "entrapment_min_throttle",
-                     "entrapment_min_slip"):
-            non_negative(name, getattr(self, name))
-        if self.goal_distance_max_m < self.goal_distance_min_m:
-            raise ValueError("goal_distance_max_m must be >= goal_distance_min_m")
-        if self.control_dt_s < self.timestep_s:
-            raise ValueError("control_dt_s must be at least one timestep_s")
-        if self.perception not in PERCEPTIONS:
-            raise ValueError(f"perception must be one of {PERCEPTIONS}, got {self.perception!r}")
-        if self.classifier not in CLASSIFIER_MODES:
-            raise ValueError(f"classifier must be one of {CLASSIFIER_MODES}, "
-                             f"got {self.classifier!r}")
-        if self.perception != "navcam" and self.classifier != "oracle":
-            raise ValueError(f"classifier={self.classifier!r} labels the Navcam map: it needs "
-                             f"perception='navcam' (the ground-truth map has the true labels)")
-        if self.classifier_weights is not None and self.classifier != "learned":
-            raise ValueError("classifier_weights is only used with classifier='learned'")
-        for name in ("map_patch_cells", "navcam_width", "navcam_height", "render_width",
-                     "render_height", "navcam_map_every", "navcam_map_px"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or v < 2:
-                raise ValueError(f"{name} must be an integer >= 2, got {v!r}")
-        if not isinstance(self.reward, RewardWeights):
-            raise ValueError("reward must be a RewardWeights")
-        if not isinstance(self.rover, RoverSpec):
-            raise ValueError("rover must be a RoverSpec")
+#: Terrains a reset may generate before it gives up finding a task on one.
+MAX_TERRAIN_DRAWS = 4
 
 
 def _euler(xmat: np.ndarray) -> tuple[float, float, float]:
@@ -271,7 +142,14 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     drawn by ``rgb_array``). Unset start and goal are drawn from ``self.np_random``
     on passable ground (cost < 1 within ``clearance_m``), joined by ground clear within
     ``corridor_clearance_m``, at a distance in ``[goal_distance_min_m,
-    goal_distance_max_m]``, the start heading within 45 degrees of the goal's bearing.
+    goal_distance_max_m]``, the start heading within 45 degrees of the goal's bearing;
+    with ``task_family="crossing"`` they are ``crossing_distance_m`` apart, the straight
+    segment between them crosses ``crossing_min_sand_m`` of sand (else impassable
+    ground) and hybrid A* for the rover (reverse legs allowed) reaches the goal on the
+    ground truth
+    (:mod:`marstta.envs.tasks`). A generated terrain that holds no task of the family is
+    replaced by a new draw (at most ``MAX_TERRAIN_DRAWS`` terrains). ``env.task`` (a
+    :class:`~marstta.envs.tasks.Task`) says what the episode's segment crosses.
     The rover settles for ``settle_s`` (brakes on) before the first observation.
 
     ## Physics
@@ -331,22 +209,29 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._labeller = make_classifier(cfg.classifier, cfg.classifier_weights)
 
     # ---- terrain and scene ----------------------------------------------------------
-    def _load_terrain(self, options: dict) -> None:
+    def _load_terrain(self, options: dict) -> bool:
+        """Set the episode's terrain; True when it was generated for this reset."""
         cfg = self.config
         given = options.get("terrain")
+        generated = False
         if given is not None:
             terrain = Terrain.load(given) if isinstance(given, str | Path) else given
             if not isinstance(terrain, Terrain):
                 raise ValueError(f"options['terrain'] must be a Terrain or a path, "
                                  f"got {type(given).__name__}")
         elif self.terrain is None or cfg.new_terrain_each_reset or "difficulty" in options:
-            seed = int(self.np_random.integers(0, 2**31 - 1))
-            terrain = generate_terrain(seed, cfg.terrain_size_m, cfg.terrain_resolution_m,
-                                       options.get("difficulty", cfg.difficulty))
+            terrain, generated = self._generate_terrain(options), True
         else:
             terrain = self.terrain
         if terrain is not self.terrain or self._scene is None:
             self._set_terrain(terrain)
+        return generated
+
+    def _generate_terrain(self, options: dict) -> Terrain:
+        cfg = self.config
+        seed = int(self.np_random.integers(0, 2**31 - 1))
+        return generate_terrain(seed, cfg.terrain_size_m, cfg.terrain_resolution_m,
+                                options.get("difficulty", cfg.difficulty))
 
     def _set_terrain(self, terrain: Terrain) -> None:
         cfg = self.config
@@ -389,6 +274,47 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         else:
             self.perception = self._truth
 
+    def _draw_task(self, redraw_terrain: bool, options: dict) -> Task:
+        """A task of the configured family from ``self.np_random``; a ``crossing`` task is
+        kept only when hybrid A* for this rover reaches its goal on the ground truth. A
+        terrain generated for this reset that holds no such task is replaced by a new
+        one (at most :data:`MAX_TERRAIN_DRAWS` in all) when ``redraw_terrain``."""
+        draws = 1
+        while True:
+            try:
+                return self._sample_task()
+            except ValueError:
+                if not redraw_terrain or draws == MAX_TERRAIN_DRAWS:
+                    raise
+            draws += 1
+            self._set_terrain(self._generate_terrain(options))
+
+    def _sample_task(self) -> Task:
+        cfg = self.config
+        if cfg.task_family == "crossing":
+            return self._tasks.sample(self.np_random, cfg.crossing_distance_m,
+                                      cfg.edge_margin_m, "crossing", cfg.crossing_min_sand_m,
+                                      feasible=self._reference_plan_reaches)
+        return self._tasks.sample(self.np_random,
+                                  (cfg.goal_distance_min_m, cfg.goal_distance_max_m),
+                                  cfg.edge_margin_m)
+
+    def _reference_plan_reaches(self, start: np.ndarray, goal: np.ndarray) -> bool:
+        """True when hybrid A* with this rover's footprint and turning radius, reverse legs
+        allowed, finds a path from ``start`` to within the goal tolerance of ``goal`` on
+        the ground truth. (Forward-only, the paper's planner, admits few: 2 of 126
+        candidate crossing tasks on ``sand_field`` terrains 0-2, whose starts have 1 m of
+        clearance, against the first candidate of every task with reverse legs.)"""
+        params = PlannerParams(rover=self.rover, max_expansions=REFERENCE_EXPANSIONS,
+                               max_time_s=REFERENCE_TIME_S, allow_reverse=True,
+                               goal_tolerance_m=self.config.goal_tolerance_m,
+                               goal_tolerance_yaw_deg=180.0)
+        try:
+            return plan(self._truth.grid, start, goal, planner="hybrid_astar",
+                        params=params).ok
+        except ValueError:  # start or goal on ground the analysis forbids
+            return False
+
     def _place(self, start: np.ndarray) -> None:
         m, d, t = self.model, self.data, self._scene.physics_terrain
         x, y, yaw = (float(v) for v in start)
@@ -413,15 +339,13 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         options = {} if options is None else dict(options)
-        self._load_terrain(options)
+        generated = self._load_terrain(options)
         start, goal = options.get("start"), options.get("goal")
+        drawn = None
         if start is None or goal is None:
-            cfg = self.config
-            start_s, goal_s = self._tasks.sample(
-                self.np_random, (cfg.goal_distance_min_m, cfg.goal_distance_max_m),
-                cfg.edge_margin_m)
-            start = start_s if start is None else start
-            goal = goal_s if goal is None else goal
+            drawn = self._draw_task(redraw_terrain=generated, options=options)
+            start = drawn.start if start is None else start
+            goal = drawn.goal if goal is None else goal
         if options.get("start") is not None:
             start = np.asarray(options["start"], dtype=np.float64)
             if start.shape != (3,) or not np.isfinite(start).all():
@@ -433,6 +357,10 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         path = options.get("path")
         self.planned_path = None if path is None else self._check_path(path)
         self.goal = goal
+        if drawn is None or start is not drawn.start or goal is not drawn.goal:
+            sand, blocked = self._tasks.segment(np.asarray(start)[:2], goal)
+            drawn = Task(np.asarray(start), goal, "given", float(sand[0]), float(blocked[0]))
+        self.task = drawn
         self._place(start)
         # drawn after the task in every mode, so a seed gives the same task whatever the map
         self.perception.reset(np.random.default_rng(int(self.np_random.integers(0, 2**31 - 1))))

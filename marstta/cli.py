@@ -63,8 +63,16 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("bench", help="score agents on held-out terrains (local pool or Ray)")
     p.add_argument("--agents", default="hybrid_gep,hybrid_geom,astar_gep,astar_geom,straight",
                    help="comma-separated agent names (see --list-agents)")
-    p.add_argument("--seeds", default="100:110", help="'A:B' (half-open), 'A,B,C' or a mix")
-    p.add_argument("--difficulty", default="medium", help="terrain preset of every episode")
+    p.add_argument("--seeds", default=None,
+                   help="'A:B' (half-open), 'A,B,C' or a mix (default: 100:110)")
+    p.add_argument("--difficulty", default=None,
+                   help="terrain preset of every episode (default: medium)")
+    p.add_argument("--suite", default=None,
+                   help="a named suite (marstta.bench.SUITES, e.g. v1): its task family, "
+                        "difficulties and seeds, instead of --tasks/--difficulty/--seeds")
+    p.add_argument("--split", default="dev", help="split of the --suite: dev or test")
+    p.add_argument("--tasks", default=None,
+                   help="task family: any (default) or crossing (15-30 m, over sand)")
     p.add_argument("--perception", default="ground_truth",
                    help="map the planners use: ground_truth or navcam")
     p.add_argument("--classifier", default=None, choices=CLASSIFIER_MODES,
@@ -73,6 +81,8 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                    help="run the episodes as Ray tasks (no ADDRESS: a local Ray instance)")
     p.add_argument("--out", default="results", help="results folder (resumed if it exists)")
+    p.add_argument("--rerun-stale", action="store_true",
+                   help="rerun the stored episodes of other code (default: refuse them)")
     p.add_argument("--env", action="append", default=[], metavar="NAME=VALUE",
                    help="MarsTTAConfig override for every episode, e.g. goal_tolerance_m=0.8 "
                         "or 'rover={\"max_speed_mps\": 0.2}'")
@@ -82,7 +92,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     def run(args: argparse.Namespace) -> int:
         from pathlib import Path
 
-        from marstta.bench import aggregate, make_specs, parse_seeds, run_benchmark
+        from marstta.bench import aggregate, get_suite, make_specs, parse_seeds, run_benchmark
         from marstta.bench.report import markdown_table, write_report
         from marstta.nav.agents import available_agents
         from marstta.viz.bench_plots import plot_paths, write_plots
@@ -94,23 +104,39 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
         unknown = sorted(set(agents) - set(available_agents()))
         if unknown:
             raise ValueError(f"unknown agents {unknown}; available: {available_agents()}")
-        from marstta.envs.mars_env import MarsTTAConfig
+        from marstta.envs.config import MarsTTAConfig
 
         env = parse_assignments(args.env, "--env")
         if args.classifier is not None:
             env["classifier"] = args.classifier
+        if args.tasks is not None:
+            env["task_family"] = args.tasks
+        if args.suite is not None:
+            if any(v is not None for v in (args.seeds, args.difficulty, args.tasks)):
+                raise ValueError("--suite fixes the tasks, difficulties and seeds: drop "
+                                 "--tasks, --difficulty and --seeds")
+            suite = get_suite(args.suite)
+            specs = suite.specs(agents, args.split, perception=args.perception, env=env)
+            print(suite.describe(args.split))
+        else:
+            specs = make_specs(agents, parse_seeds(args.seeds or "100:110"),
+                               difficulty=args.difficulty or "medium",
+                               perception=args.perception, env=env)
         # bad settings fail here, not once per episode inside the workers
-        MarsTTAConfig.with_overrides(difficulty=args.difficulty, perception=args.perception,
-                                     **env)
-        specs = make_specs(agents, parse_seeds(args.seeds), difficulty=args.difficulty,
-                           perception=args.perception, env=env)
+        for difficulty in sorted({s.difficulty for s in specs}):
+            MarsTTAConfig.with_overrides(difficulty=difficulty, perception=args.perception,
+                                         **specs[0].env)
         out = Path(args.out)
-        records = run_benchmark(specs, out, workers=args.workers, ray_address=args.ray)
+        records = run_benchmark(specs, out, workers=args.workers, ray_address=args.ray,
+                                rerun_stale=args.rerun_stale)
         paths = write_report(records, out) + write_plots(records, out)
         for seed in parse_seeds(args.plot_seeds) if args.plot_seeds else []:
-            of_seed = [r for r in records if r["spec"]["seed"] == seed]
-            if of_seed:
-                paths.append(plot_paths(of_seed, out / f"paths_seed{seed}.png"))
+            for difficulty in sorted({s.difficulty for s in specs}):
+                of_seed = [r for r in records if r["spec"]["seed"] == seed
+                           and r["spec"]["difficulty"] == difficulty]
+                if of_seed:
+                    name = f"paths_seed{seed}" + ("" if args.suite is None else f"_{difficulty}")
+                    paths.append(plot_paths(of_seed, out / f"{name}.png"))
         print(markdown_table(aggregate(records)))
         for path in paths:
             print(f"wrote {path}")

@@ -41,7 +41,7 @@ def main() -> int:
     path = os.pathsep.join([str(tree), os.environ.get("PYTHONPATH", "")])
     env = {**os.environ, "PYTHONPATH": path}
     lint = Path(sys.executable).with_name("lint-imports")
-    return subprocess.call([str(lint), "--config", str(ROOT / "pyproject.toml")], cwd=tree,
+    return subprocess.call([str(lint), str(ROOT / "pyproject.toml")], cwd=tree,
                            env=env)
 
 

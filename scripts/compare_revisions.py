@@ -171,6 +171,23 @@ MEASUREMENTS = {"digest": measure_digest, "steps": measure_steps, "tta": measure
 
 
 # ---- driver ----------------------------------------------------------------------------
+def _same(a: dict, b: dict) -> tuple[bool, list[str]]:
+    """Whether ``b`` holds ``a``'s results unchanged, and the record fields only ``b`` has
+    (new fields of episode records are additions, not changed results)."""
+    if set(a) != set(b):
+        return False, []
+    added: set[str] = set()
+    for k, va in a.items():
+        vb = b[k]
+        if isinstance(va, dict) and isinstance(vb, dict) and "outcome" in va:
+            if any(va[f] != vb.get(f) for f in va):
+                return False, []
+            added |= set(vb) - set(va)
+        elif va != vb:
+            return False, []
+    return True, sorted(added)
+
+
 def run_in(tree: Path, name: str) -> dict:
     """Run measurement ``name`` in a fresh process on ``tree``, on one core."""
     env = {**os.environ, "PYTHONPATH": str(tree), "OMP_NUM_THREADS": "1",
@@ -202,12 +219,15 @@ def main() -> int:
     trees = {"rev": lay_out(checkout(args.rev, WORK / "rev-src"), WORK / "rev"),
              "work": lay_out(ROOT, WORK / "work")}
     equal = ["digest"] + (["episodes"] if args.episodes else [])
-    rows = [f"| check ({args.rev} = {commit} vs the working tree) | result |", "|---|---|"]
+    named = commit if commit.startswith(args.rev) else f"{args.rev} = {commit}"
+    rows = [f"| check ({named} vs the working tree) | result |", "|---|---|"]
     failed = False
     for name in equal:
         a, b = (run_in(trees[t], name) for t in ("rev", "work"))
-        failed |= a != b
-        rows.append(f"| {name} | {'equal' if a == b else 'DIFFERENT'} |")
+        same, added = _same(a, b)
+        failed |= not same
+        rows.append(f"| {name} | {'equal' if same else 'DIFFERENT'}"
+                    + (f" (fields added: {', '.join(added)})" if added else "") + " |")
     ratios: dict[str, list[float]] = {"steps": [], "tta": []}
     hashes = set()
     for _ in range(args.pairs):

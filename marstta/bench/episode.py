@@ -20,6 +20,8 @@ import numpy as np
 from marstta.nav.agents import Agent, make_agent
 from marstta.planners import PlannerParams, plan
 
+from .provenance import config_hash
+
 #: Trajectory points are stored every this many control steps.
 TRACE_EVERY = 5
 
@@ -117,7 +119,10 @@ def run_episode(spec: Any) -> dict[str, Any]:
     try:
         agent = make_agent(spec.agent, perception=spec.perception, **spec.agent_options)
         result = rollout(env, agent, spec.seed)
+        result["env_config"] = env.unwrapped.config_dict()
     finally:
         env.close()
+    result["config_hash"] = config_hash({"env": result["env_config"], "agent": spec.agent,
+                                         "agent_options": spec.agent_options})
     result["wall_time_s"] = time.perf_counter() - t0
     return result

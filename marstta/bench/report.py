@@ -14,7 +14,8 @@ CSV_FIELDS = ("key", "agent", "seed", "difficulty", "perception", "status", "out
               "success", "collisions", "rolled_over", "entrapped", "time_to_goal_s",
               "sim_time_s", "path_length_m", "reference_length_m", "straight_line_m",
               "final_distance_m", "mean_slip", "mean_sinkage_m", "max_sinkage_m",
-              "planning_time_s", "replans", "steps", "wall_time_s", "error")
+              "planning_time_s", "replans", "steps", "wall_time_s", "error", "version",
+              "commit", "changes", "config_hash")
 
 
 def write_csv(records: list[dict[str, Any]], path: Path) -> Path:
@@ -26,7 +27,8 @@ def write_csv(records: list[dict[str, Any]], path: Path) -> Path:
         for r in records:
             spec = r.get("spec", {})
             w.writerow({**{k: spec.get(k) for k in ("agent", "seed", "difficulty", "perception")},
-                        **{k: v for k, v in r.items() if not isinstance(v, list | dict)}})
+                        **{k: v for k, v in r.items() if not isinstance(v, list | dict)},
+                        **r.get("code", {})})
     return path
 
 
@@ -41,15 +43,15 @@ def _fmt(mean: float, low: float, high: float, digits: int = 2) -> str:
 def markdown_table(rows: list[dict[str, Any]]) -> str:
     """Per-agent table: success rate, SPL, failure causes and means with 95% intervals."""
     head = ["agent", "episodes", "success [95% CI]", "SPL", "entrapped", "rolled over",
-            "timeout", "other failures"] + [label for _, label in MEANS]
+            "no path", "timeout", "other failures"] + [label for _, label in MEANS]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    shown = ("success", "entrapped", "rolled_over", "no_path", "timeout")
     for r in rows:
-        other = sum(r[f"n_{o}"] for o in OUTCOMES
-                    if o not in ("success", "entrapped", "rolled_over", "timeout"))
+        other = sum(r[f"n_{o}"] for o in OUTCOMES if o not in shown)
         cells = [r["agent"], str(r["episodes"]),
                  _fmt(r["success_rate"], r["success_low"], r["success_high"]),
                  f"{r['spl']:.2f}", str(r["n_entrapped"]), str(r["n_rolled_over"]),
-                 str(r["n_timeout"]), str(other)]
+                 str(r["n_no_path"]), str(r["n_timeout"]), str(other)]
         cells += [_fmt(r[k], r[f"{k}_low"], r[f"{k}_high"]) for k, _ in MEANS]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -60,5 +62,23 @@ def write_report(records: list[dict[str, Any]], out_dir: Path) -> list[Path]:
     :func:`marstta.viz.bench_plots.write_plots`)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     md = out_dir / "summary.md"
-    md.write_text("# Benchmark summary\n\n" + markdown_table(aggregate(records)) + "\n")
+    suites = sorted({r.get("spec", {}).get("suite", "") for r in records} - {""})
+    suite = f"Suite: {', '.join(suites)}.\n\n" if suites else ""
+    md.write_text("# Benchmark summary\n\n" + suite + code_line(records) + "\n\n"
+                  + markdown_table(aggregate(records)) + "\n")
     return [write_csv(records, out_dir / "episodes.csv"), md]
+
+
+def code_line(records: list[dict[str, Any]]) -> str:
+    """One sentence naming the code version(s) of ``records`` (version, commit,
+    uncommitted changes), counted."""
+    versions: dict[tuple, int] = {}
+    for r in records:
+        c = r.get("code") or {}
+        key = (c.get("version"), c.get("commit"), c.get("changes"))
+        versions[key] = versions.get(key, 0) + 1
+    parts = [f"{n} episodes by marstta {v or 'of unknown version'}"
+             + (f" at commit {commit[:10]}" if commit else "")
+             + (f" with uncommitted changes {changes}" if changes else "")
+             for (v, commit, changes), n in versions.items()]
+    return "Code: " + "; ".join(parts) + "." if parts else "Code: no episodes."

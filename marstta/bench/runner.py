@@ -3,7 +3,9 @@
 Every finished episode is written at once to ``<out>/episodes/<key>.json`` through a
 temporary file and an atomic rename, so a crash or a kill loses at most the episodes
 in flight, never a half-written file. A rerun skips the episodes already stored with
-status ``ok``. A worker process that dies (killed, segfault) is replaced and its
+status ``ok`` by the same code (:func:`.provenance.code_version`, stored in each record
+as ``code``); episodes stored by other code are refused (or rerun, on request), so a
+folder never mixes versions. A worker process that dies (killed, segfault) is replaced and its
 episode retried; one that dies again is stored with status ``worker_died``. An
 exception inside an episode is stored with status ``error`` and its message. Workers
 end themselves when the driver process is gone (killed), so no orphan keeps running.
@@ -25,6 +27,7 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
+from .provenance import code_version
 from .spec import EpisodeSpec
 
 #: How often (s) a worker checks that its driver process is still there.
@@ -96,7 +99,7 @@ def _run_one(fn_path: str, spec_dict: dict[str, Any]) -> dict[str, Any]:
 
 
 def _finish(out_dir: Path, spec: EpisodeSpec, result: dict[str, Any]) -> dict[str, Any]:
-    record = {**result, "key": spec.key, "spec": spec.to_dict()}
+    record = {**result, "key": spec.key, "spec": spec.to_dict(), "code": code_version()}
     write_json_atomic(episode_path(out_dir, spec), record)
     return record
 
@@ -110,6 +113,7 @@ def run_benchmark(
     episode_fn: str = DEFAULT_EPISODE_FN,
     max_retries: int = 1,
     progress: bool = True,
+    rerun_stale: bool = False,
 ) -> list[dict[str, Any]]:
     """Run every episode of ``specs`` not yet stored as ``ok`` under ``out_dir``.
 
@@ -117,6 +121,9 @@ def run_benchmark(
     as Ray tasks on that cluster (``"local"`` starts a local Ray instance);
     ``episode_fn`` is ``"module:function"`` taking an :class:`EpisodeSpec` and returning
     a JSON-serialisable dict. Returns the stored records of all ``specs`` in order.
+
+    An episode stored by other code (another ``code`` version) raises ``ValueError``
+    before anything runs, unless ``rerun_stale``: then it is run again and replaced.
     """
     specs = list(specs)
     if isinstance(workers, bool) or int(workers) != workers or workers < 1:
@@ -129,12 +136,21 @@ def run_benchmark(
     out.mkdir(parents=True, exist_ok=True)
     done: dict[str, dict[str, Any]] = {}
     todo: list[EpisodeSpec] = []
+    stale: list[str] = []
+    version = code_version()
     for s in specs:
         stored = load_result(episode_path(out, s))
-        if stored is not None and stored.get("status") == "ok":
+        if stored is not None and stored.get("code") != version:
+            stale.append(s.key)
+            todo.append(s)
+        elif stored is not None and stored.get("status") == "ok":
             done[s.key] = stored
         else:
             todo.append(s)
+    if stale and not rerun_stale:
+        raise ValueError(f"{len(stale)} episodes under {out} were stored by other code than "
+                         f"this ({version}), e.g. {stale[0]}; write into a new folder, or "
+                         f"rerun them (--rerun-stale)")
     bar = _progress(len(specs), len(done), progress)
     try:
         if todo:

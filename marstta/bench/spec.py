@@ -17,8 +17,10 @@ class EpisodeSpec:
 
     ``difficulty`` picks the terrain preset, ``perception`` the map the agent plans on
     (``ground_truth`` or ``navcam``), ``env`` holds :class:`MarsTTAConfig` overrides and
-    ``agent_options`` keyword arguments of the agent. The episode's start and goal are
-    drawn by the environment from ``seed``, so every agent meets the same task.
+    ``agent_options`` keyword arguments of the agent; ``suite`` names the suite and
+    split the episode belongs to (``"v1/test"``; empty outside a suite). The episode's
+    start and goal are drawn by the environment from ``seed``, so every agent meets the
+    same task.
     """
 
     agent: str
@@ -27,8 +29,11 @@ class EpisodeSpec:
     perception: str = "ground_truth"
     env: dict[str, Any] = field(default_factory=dict)
     agent_options: dict[str, Any] = field(default_factory=dict)
+    suite: str = ""
 
     def __post_init__(self) -> None:
+        if self.suite and not _NAME.match(self.suite.replace("/", "_")):
+            raise ValueError(f"suite must be a plain name, got {self.suite!r}")
         for name in ("agent", "difficulty", "perception"):
             if not _NAME.match(str(getattr(self, name))):
                 raise ValueError(f"{name} must be a plain name, got {getattr(self, name)!r}")
@@ -43,7 +48,10 @@ class EpisodeSpec:
     @property
     def key(self) -> str:
         """File-name-safe unique name of the episode (settings hashed in)."""
-        settings = json.dumps({"env": self.env, "agent": self.agent_options}, sort_keys=True)
+        named = {"env": self.env, "agent": self.agent_options}
+        if self.suite:  # outside a suite the keys stay those of earlier versions
+            named["suite"] = self.suite
+        settings = json.dumps(named, sort_keys=True)
         digest = hashlib.sha1(settings.encode()).hexdigest()[:8]
         return f"{self.agent}__{self.difficulty}__{self.perception}__s{self.seed:06d}__{digest}"
 

@@ -16,9 +16,22 @@ from typing import Any
 import numpy as np
 from scipy import stats as sps
 
-#: Ways an episode ends, in display order.
-OUTCOMES = ("success", "entrapped", "rolled_over", "timeout", "left_map", "sim_unstable",
-            "error", "worker_died")
+#: Ways an episode ends, in display order: the episode's ``outcome``
+#: (:func:`marstta.bench.episode.rollout`), or the runner's ``status`` when the episode
+#: could not finish (``error``, ``worker_died``). Every record counts under exactly one.
+OUTCOMES = ("success", "entrapped", "rolled_over", "no_path", "timeout", "left_map",
+            "sim_unstable", "error", "worker_died")
+
+
+def outcome_of(record: dict[str, Any]) -> str:
+    """The outcome a record counts under; ``ValueError`` for one outside
+    :data:`OUTCOMES`, so that no episode drops out of a table."""
+    outcome = record.get("outcome") if record.get("status", "ok") == "ok" else None
+    outcome = outcome if outcome is not None else record.get("status")
+    if outcome not in OUTCOMES:
+        raise ValueError(f"episode {record.get('key', '?')} ended as {outcome!r}, not one of "
+                         f"{OUTCOMES}")
+    return outcome
 
 #: Per-episode numbers averaged per agent: (record field, label).
 MEANS = (
@@ -84,8 +97,9 @@ def aggregate(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
         lo, hi = wilson_interval(wins, n)
         row: dict[str, Any] = {"agent": agent, "episodes": n, "success_rate": wins / n,
                                "success_low": lo, "success_high": hi, "spl": spl(recs)}
+        ends = [outcome_of(r) for r in recs]
         for outcome in OUTCOMES:
-            row[f"n_{outcome}"] = sum(r.get("outcome", r.get("status")) == outcome for r in recs)
+            row[f"n_{outcome}"] = ends.count(outcome)
         for key, _ in MEANS:
             vals = [r.get(key) for r in recs
                     if key != "time_to_goal_s" or r.get("success")]

@@ -51,12 +51,18 @@ def world_to_cell(
     (..., 2) int64 array of (row, col); points outside any grid give out-of-range
     indices, use :meth:`GridMap.contains` to mask them.
     """
+    return np.stack(rows_cols(xy, resolution, origin), axis=-1)
+
+
+def rows_cols(xy: np.ndarray, resolution: float, origin: tuple[float, float] = (0.0, 0.0)
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`world_to_cell` as two int64 arrays (...): the rows and the columns."""
     xy = np.asarray(xy, dtype=np.float64)
     if xy.shape[-1] != 2:
         raise ValueError(f"xy must have shape (..., 2), got {xy.shape}")
-    col = np.floor((xy[..., 0] - origin[0]) / resolution)
-    row = np.floor((xy[..., 1] - origin[1]) / resolution)
-    return np.stack([row, col], axis=-1).astype(np.int64)
+    col = np.floor((xy[..., 0] - origin[0]) / resolution).astype(np.int64)
+    row = np.floor((xy[..., 1] - origin[1]) / resolution).astype(np.int64)
+    return row, col
 
 
 def cell_to_world(
@@ -159,21 +165,17 @@ class GridMap:
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """Boolean mask (...) of the world points ``xy`` (..., 2) that fall inside the map."""
-        return self._inside(self.world_to_cell(xy))
-
-    def _inside(self, rc: np.ndarray) -> np.ndarray:
-        """Boolean mask (...) of the (..., 2) cell indices that lie in the map."""
-        return ((rc[..., 0] >= 0) & (rc[..., 0] < self.shape[0])
-                & (rc[..., 1] >= 0) & (rc[..., 1] < self.shape[1]))
+        row, col = rows_cols(xy, self.resolution, self.origin)
+        return (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
 
     def sample(self, name: str, xy: np.ndarray, fill: float = np.nan) -> np.ndarray:
         """Values (...) of layer ``name`` in the cells of the world points ``xy`` (..., 2),
         ``fill`` (cast to the layer's dtype) for points outside the map."""
         layer = self[name]
-        rc = self.world_to_cell(xy)
-        inside = self._inside(rc)
-        out = np.full(rc.shape[:-1], fill, dtype=layer.dtype)
-        out[inside] = layer[rc[..., 0][inside], rc[..., 1][inside]]
+        row, col = rows_cols(xy, self.resolution, self.origin)
+        inside = (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
+        out = np.full(row.shape, fill, dtype=layer.dtype)
+        out[inside] = layer[row[inside], col[inside]]
         return out
 
     def __repr__(self) -> str:

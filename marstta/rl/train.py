@@ -42,7 +42,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 
 import marstta  # noqa: F401  (registers MarsTTA-v0 in the worker processes too)
 from marstta.core.validation import non_negative, positive
-from marstta.envs.mars_env import MarsTTAConfig
+from marstta.envs.config import MarsTTAConfig
 
 from .checks import positive_int
 from .curriculum import (

@@ -21,7 +21,8 @@ def plot_outcomes(rows: list[dict[str, Any]], path: Path) -> Path:
 
     agents = [r["agent"] for r in rows]
     colours = {"success": "#1a9641", "entrapped": "#e6b800", "rolled_over": "#d7191c",
-               "timeout": "#7b7b7b", "left_map": "#2c7bb6", "sim_unstable": "#984ea3",
+               "no_path": "#fdae61", "timeout": "#7b7b7b", "left_map": "#2c7bb6",
+               "sim_unstable": "#984ea3",
                "error": "#000000", "worker_died": "#666666"}
     fig, ax = plt.subplots(figsize=(max(5.0, 1.3 * len(agents) + 2), 4.2), layout="constrained")
     bottom = np.zeros(len(rows))

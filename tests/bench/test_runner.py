@@ -37,10 +37,10 @@ def test_spec_validation_and_keys():
         EpisodeSpec(agent="a/b", seed=1)
     with pytest.raises(TypeError):
         EpisodeSpec(agent="a", seed=1, env={"x": object()})
-    a = EpisodeSpec(agent="a", seed=1, env={"max_speed_mps": 0.2})
-    b = EpisodeSpec(agent="a", seed=1, env={"max_speed_mps": 0.3})
+    a = EpisodeSpec(agent="a", seed=1, env={"goal_tolerance_m": 0.4})
+    b = EpisodeSpec(agent="a", seed=1, env={"goal_tolerance_m": 0.5})
     assert a.key != b.key and a.key == EpisodeSpec(agent="a", seed=1,
-                                                   env={"max_speed_mps": 0.2}).key
+                                                   env={"goal_tolerance_m": 0.4}).key
 
 
 def test_resume_skips_finished_episodes(tmp_path, monkeypatch):

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from test_env_terrains import flat
 
-from marstta.envs.mars_env import MarsTTAConfig, MarsTTAEnv
+from marstta.envs.config import MarsTTAConfig
+from marstta.envs.mars_env import MarsTTAEnv
 
 SMALL = dict(terrain_size_m=12.0, goal_distance_min_m=3.0, goal_distance_max_m=6.0,
              difficulty="easy")

@@ -7,7 +7,8 @@ import pytest
 from test_closed_loop import sand_patch_terrain
 
 from marstta.core.classes import UNKNOWN_LABEL, TerrainClass
-from marstta.envs.mars_env import MarsTTAConfig, MarsTTAEnv
+from marstta.envs.config import MarsTTAConfig
+from marstta.envs.mars_env import MarsTTAEnv
 from marstta.tta import gep_cost
 
 #: The rover 4 m before the sand patch (x 14-19 m, y 8-16 m), looking at it.
