@@ -357,8 +357,8 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         path = options.get("path")
         self.planned_path = None if path is None else self._check_path(path)
         self.goal = goal
-        if drawn is None or start is not drawn.start or goal is not drawn.goal:
-            sand, blocked = self._tasks.segment(np.asarray(start)[:2], goal)
+        if options.get("start") is not None or options.get("goal") is not None:
+            sand, blocked = self._tasks.segment(start[:2], goal)
             drawn = Task(np.asarray(start), goal, "given", float(sand[0]), float(blocked[0]))
         self.task = drawn
         self._place(start)

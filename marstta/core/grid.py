@@ -165,7 +165,10 @@ class GridMap:
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """Boolean mask (...) of the world points ``xy`` (..., 2) that fall inside the map."""
-        row, col = rows_cols(xy, self.resolution, self.origin)
+        return self._inside(*rows_cols(xy, self.resolution, self.origin))
+
+    def _inside(self, row: np.ndarray, col: np.ndarray) -> np.ndarray:
+        """Boolean mask (...) of the cells (``row``, ``col``) that lie in the map."""
         return (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
 
     def sample(self, name: str, xy: np.ndarray, fill: float = np.nan) -> np.ndarray:
@@ -173,7 +176,7 @@ class GridMap:
         ``fill`` (cast to the layer's dtype) for points outside the map."""
         layer = self[name]
         row, col = rows_cols(xy, self.resolution, self.origin)
-        inside = (row >= 0) & (row < self.shape[0]) & (col >= 0) & (col < self.shape[1])
+        inside = self._inside(row, col)
         out = np.full(row.shape, fill, dtype=layer.dtype)
         out[inside] = layer[row[inside], col[inside]]
         return out
