@@ -1,0 +1,153 @@
+"""Rigid wheel on deformable soil: the Wong-Reece stress distribution and its forces.
+
+A wheel of radius ``r`` and width ``b`` rolls on soil at slip ``s`` and slip angle
+``beta``. Angles ``theta`` are measured at the axle from the downward vertical, positive
+towards the direction of travel; the soil meets the wheel from the entry angle
+``theta1`` (sinkage ``z = r (1 - cos theta1)``) down to the exit angle 0 (no rebound).
+
+Equations (Wong & Reece 1967; Wong, *Theory of Ground Vehicles*, 4th ed., 2008, ch. 2;
+lateral shear as in Ishigami, Miwa, Nagatani & Yoshida, J. Field Robotics 24(3), 2007):
+
+* normal stress, Bekker's pressure-sinkage law with ``k = kc / b + k_phi``, peaking at
+  ``theta_m = (c1 + c2 s) theta1``::
+
+      sigma(theta) = k r^n (cos theta - cos theta1)^n                     front
+      sigma(theta) = k r^n (cos(theta1 - theta / theta_m (theta1 - theta_m))
+                            - cos theta1)^n                               rear
+
+* shear displacement and stress (Janosi-Hanamoto), longitudinal and lateral::
+
+      j_x = r ((theta1 - theta) - (1 - s)(sin theta1 - sin theta))
+      j_y = (1 - s) r (theta1 - theta) tan beta
+      tau = (c + sigma tan phi) (1 - exp(-|j| / K)) sign(j)
+
+  each component ``(c + sigma tan phi)`` times its own ``1 - exp(-|j| / K)``, the two
+  scaled together where their sum would pass the Mohr-Coulomb limit (a modelling choice:
+  Ishigami lets each reach the limit on its own);
+
+* forces on the wheel, integrals over ``[0, theta1]``::
+
+      F_z = r b int(sigma cos theta + tau_x sin theta)   normal load carried
+      F_x = r b int(tau_x cos theta - sigma sin theta)   drawbar pull (thrust - resistance)
+      F_y = -r b int(tau_y)                               lateral (against the side slip)
+      T   = r^2 b int(tau_x)                              torque the soil resists the drive
+
+:func:`wheel_forces` solves ``F_z = load`` for ``theta1`` and returns the forces. A
+slipping wheel digs itself in (Ding et al., J. Terramechanics 48(1), 2011, measured
+about 3.5 times the sinkage at 60 % slip), which the static balance alone does not
+give: as Ding et al. model it, the pressure-sinkage exponent grows with slip,
+``n(s) = n + n_slip s``, so the same load is carried deeper, where more of the normal
+stress pushes against the travel. Compiled with numba, one wheel per call: cheap
+enough to run for six wheels at every physics step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+#: Simpson panels (even) on each side of the stress peak.
+PANELS = 16
+#: Bisection steps of the entry angle (its bracket shrinks 2^-40).
+BISECTIONS = 40
+
+
+@njit(cache=True, inline="always")
+def _sigma(theta: float, theta1: float, theta_m: float, kr: float, n: float) -> float:
+    if theta >= theta_m:
+        d = math.cos(theta) - math.cos(theta1)
+    else:
+        d = math.cos(theta1 - theta / theta_m * (theta1 - theta_m)) - math.cos(theta1)
+    return kr * d ** n if d > 0.0 else 0.0
+
+
+@njit(cache=True)
+def _integrals(theta1: float, slip: float, tan_beta: float, radius: float, width: float,
+               n: float, k: float, c: float, tan_phi: float, kx: float, ky: float,
+               c1: float, c2: float) -> tuple[float, float, float, float]:
+    """(F_z, F_x, F_y, T) of the contact from ``theta1`` to 0 (module equations)."""
+    theta_m = min(max((c1 + c2 * slip) * theta1, 1e-9 * theta1), theta1)
+    kr = k * radius ** n
+    fz = fx = fy = tq = 0.0
+    for lo, hi in ((0.0, theta_m), (theta_m, theta1)):
+        h = (hi - lo) / PANELS
+        if h <= 0.0:
+            continue
+        for i in range(PANELS + 1):
+            w = 1.0 if i == 0 or i == PANELS else (4.0 if i % 2 else 2.0)
+            th = lo + i * h
+            sig = _sigma(th, theta1, theta_m, kr, n)
+            jx = radius * ((theta1 - th) - (1.0 - slip) * (math.sin(theta1) - math.sin(th)))
+            jy = (1.0 - slip) * radius * (theta1 - th) * tan_beta
+            limit = c + sig * tan_phi
+            ex = 1.0 - math.exp(-abs(jx) / kx)
+            ey = 1.0 - math.exp(-abs(jy) / ky)
+            norm = math.hypot(ex * math.copysign(1.0, jx) if jx != 0.0 else 0.0,
+                              ey * math.copysign(1.0, jy) if jy != 0.0 else 0.0)
+            scale = limit / max(norm, 1.0)  # the two shears share the Mohr-Coulomb limit
+            tx = scale * ex * (1.0 if jx > 0.0 else -1.0 if jx < 0.0 else 0.0)
+            ty = scale * ey * (1.0 if jy > 0.0 else -1.0 if jy < 0.0 else 0.0)
+            ct, st = math.cos(th), math.sin(th)
+            wh = w * h / 3.0
+            fz += wh * (sig * ct + tx * st)
+            fx += wh * (tx * ct - sig * st)
+            fy -= wh * ty
+            tq += wh * tx
+    rb = radius * width
+    return rb * fz, rb * fx, rb * fy, radius * rb * tq
+
+
+@njit(cache=True)
+def wheel_forces(load_n: float, slip: float, slip_angle_rad: float, radius: float,
+                 width: float, n: float, n_slip: float, k: float, c: float, tan_phi: float,
+                 kx: float, ky: float, c1: float, c2: float, max_sinkage_m: float
+                 ) -> tuple[float, float, float, float]:
+    """(sinkage m, drawbar pull N, lateral force N, resisting torque N m) of one wheel.
+
+    ``load_n`` normal load (N; <= 0: no contact, all zero); ``slip`` in [-1, 1]
+    (driving positive); ``slip_angle_rad`` between the wheel's heading and its hub's
+    velocity; soil ``n`` (its exponent is ``n + n_slip max(slip, 0)``: slip-sinkage),
+    ``k = kc / b + k_phi`` (N/m^(n+2)), cohesion ``c`` (Pa), ``tan_phi``, shear moduli
+    ``kx``, ``ky`` (m), Wong-Reece ``c1``, ``c2``; the sinkage is capped at
+    ``max_sinkage_m`` (the wheel's hub).
+    """
+    if load_n <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    n = n + n_slip * max(slip, 0.0)
+    tan_beta = math.tan(max(-1.4, min(1.4, slip_angle_rad)))
+    top = math.acos(max(-1.0, 1.0 - max_sinkage_m / radius))
+    lo, hi = 0.0, top
+    if _integrals(top, slip, tan_beta, radius, width, n, k, c, tan_phi, kx, ky, c1, c2)[0] \
+            <= load_n:
+        lo = top  # the soil cannot carry the load above the cap: the wheel bottoms out
+    else:
+        for _ in range(BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            fz = _integrals(mid, slip, tan_beta, radius, width, n, k, c, tan_phi, kx, ky,
+                            c1, c2)[0]
+            if fz < load_n:
+                lo = mid
+            else:
+                hi = mid
+    _, fx, fy, tq = _integrals(lo, slip, tan_beta, radius, width, n, k, c, tan_phi, kx, ky,
+                               c1, c2)
+    return radius * (1.0 - math.cos(lo)), fx, fy, tq
+
+
+def wheel_forces_array(load_n: np.ndarray, slip: np.ndarray, slip_angle_rad: np.ndarray,
+                       radius: float, width: float, soil: dict[str, np.ndarray],
+                       max_sinkage_m: float) -> np.ndarray:
+    """:func:`wheel_forces` of each wheel: (n_wheels, 4) sinkage, drawbar pull, lateral
+    force, torque; ``soil`` holds per-wheel arrays ``n``, ``n_slip``, ``k``, ``c``,
+    ``tan_phi``, ``kx``, ``ky``, ``c1``, ``c2``."""
+    out = np.empty((len(load_n), 4))
+    for i in range(len(load_n)):
+        out[i] = wheel_forces(float(load_n[i]), float(slip[i]), float(slip_angle_rad[i]),
+                              radius, width, float(soil["n"][i]), float(soil["n_slip"][i]),
+                              float(soil["k"][i]), float(soil["c"][i]),
+                              float(soil["tan_phi"][i]), float(soil["kx"][i]),
+                              float(soil["ky"][i]), float(soil["c1"][i]), float(soil["c2"][i]),
+                              max_sinkage_m)
+    return out
