@@ -15,6 +15,10 @@ from .navcam_mapper import NavcamMapper as NavcamMapper
 from .navcam_mapper import NavcamMapperParams as NavcamMapperParams
 from .scene import SceneSettings as SceneSettings
 from .scene import build_scene as build_scene
+from .soils import CLASS_GROUND as CLASS_GROUND
+from .soils import GROUNDS as GROUNDS
+from .soils import SAND_KINDS as SAND_KINDS
+from .soils import Soil as Soil
 from .terrain import DIFFICULTIES as DIFFICULTIES
 from .terrain import FORMAT_VERSION as FORMAT_VERSION
 from .terrain import Terrain as Terrain
@@ -23,5 +27,4 @@ from .terrain import TextureParams as TextureParams
 from .terrain import class_fractions as class_fractions
 from .terrain import generate_terrain as generate_terrain
 from .terrain import terrain_texture as terrain_texture
-from .terramechanics import SOIL_TABLE as SOIL_TABLE
-from .terramechanics import SoilParams as SoilParams
+from .terramechanics import WheelParams as WheelParams

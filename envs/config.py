@@ -67,7 +67,7 @@ class MarsTTAConfig:
     entrapment_window_s: float = 10.0
     entrapment_progress_m: float = 0.1
     entrapment_min_throttle: float = 0.5
-    entrapment_min_slip: float = 0.5
+    entrapment_min_spin: float = 0.8
     #: a wheel impact: a push on a steep face above this multiple of the static wheel load
     impact_load_factor: float = 1.0
     #: contacts of one source closer in time than this (s) are one collision
@@ -129,8 +129,7 @@ class MarsTTAConfig:
                      "map_patch_resolution_m", "cost_map_resolution_m"):
             positive(name, getattr(self, name))
         for name in ("settle_s", "edge_margin_m", "clearance_m", "corridor_clearance_m",
-                     "entrapment_min_throttle",
-                     "entrapment_min_slip"):
+                     "entrapment_min_throttle", "entrapment_min_spin"):
             non_negative(name, getattr(self, name))
         if self.goal_distance_max_m < self.goal_distance_min_m:
             raise ValueError("goal_distance_max_m must be >= goal_distance_min_m")

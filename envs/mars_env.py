@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces, utils
 
-from marstta.core.grid import COST, ELEVATION, LABEL, GridMap
+from marstta.core.grid import COST, ELEVATION, GROUND, LABEL, GridMap
 from marstta.planners import PlannerParams, plan
 from marstta.tta.classifier import make_classifier
 from marstta.tta.stereo import StereoParams
@@ -26,6 +26,7 @@ from .navcam_mapper import NavcamMapperParams
 from .perception import GroundTruthMap, NavcamMap
 from .rover import MARS_GRAVITY, STEERED, WHEELS, check_model, wheel_commands
 from .scene import MAX_TEXTURE_SIDE, Scene, SceneSettings, build_scene
+from .soils import GROUNDS, SAND_KINDS_KEY, ground_map
 from .tasks import Task, TaskSampler
 from .terrain import Terrain, generate_terrain, terrain_texture
 from .terramechanics import WheelParams, WheelSoil
@@ -33,9 +34,6 @@ from .terramechanics import WheelParams, WheelSoil
 #: MuJoCo warnings that mean the simulation diverged (MuJoCo then resets the data).
 _DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
                         mujoco.mjtWarning.mjWARN_BADQACC)
-
-#: Half the baseline (m) over which the ground slope under a wheel is measured.
-GRADE_BASE_M = 0.3
 
 #: Texel size (m) of the terrain texture when the Navcam maps: stereo needs fine texture.
 NAVCAM_TEXEL_M = 0.02
@@ -73,10 +71,17 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     The rover is a six-wheel rocker-bogie (``assets/rover/rover.xml``, 183 kg, Mars
     gravity; its dimensions, R_mr and top speed are ``rover``, a
     :class:`~marstta.core.rover.RoverSpec`) on a heightfield from
-    :func:`marstta.envs.generate_terrain`. Wheel-soil interaction per terrain class
-    (Bekker sinkage, compaction resistance, Janosi-Hanamoto slip) is in
-    :mod:`marstta.envs.terramechanics`: wheels sink in sand, slip rises and a slipping
-    rover digs itself in.
+    :func:`marstta.envs.generate_terrain`. On soft ground each wheel's traction, lateral
+    force, resisting torque and sinkage come from the Wong-Reece wheel model at the slip,
+    slip angle and load MuJoCo measures for it, every physics step
+    (:mod:`marstta.envs.terramechanics`); the ground under each class is
+    :data:`marstta.envs.soils.CLASS_GROUND`, each sand patch drawing a kind (firm, loose,
+    drift) from the terrain's seed (or from its metadata's ``"sand_patch_kinds"``: one
+    kind for all patches or a list, see :func:`marstta.envs.soils.sand_patches`). Rigid
+    ground (bedrock, rocks, ridges) keeps
+    MuJoCo's Coulomb contact. Wheels sink in sand; where the pull at the slip cannot
+    overcome compaction resistance and grade the rover slows, digs in and stalls while
+    its wheels keep spinning.
 
     ## Action space
     ``Box(-1, 1, (2,), float32)``:
@@ -127,9 +132,11 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     ## Episode end
     Terminated when the goal is within ``goal_tolerance_m`` (``info["is_success"]``),
     when roll or pitch exceed their limits (``rolled_over``), or when the rover is
-    entrapped: over ``entrapment_window_s`` of at least ``entrapment_min_throttle``
-    throttle it advanced less than ``entrapment_progress_m`` while its wheels' soil
-    slip averaged at least ``entrapment_min_slip``. Truncated by ``TimeLimit``
+    entrapped: over the last ``entrapment_window_s`` (T = 10 s) it travelled less than
+    ``entrapment_progress_m`` (0.1 m, forwards and backwards counted) while commanded at least
+    ``entrapment_min_throttle`` (0.5) of its top speed, its wheels turning at least
+    ``entrapment_min_spin`` (0.8) of their commanded rate (mean over the window and the
+    driven wheels): it drives and spins but does not move. Truncated by ``TimeLimit``
     (``max_episode_steps``), when the rover leaves the map, or when the simulation
     diverges (``info["sim_unstable"]``).
 
@@ -137,9 +144,14 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     ``collisions`` (count so far: chassis or mast contacts with the ground, rocks and
     ridges included, and wheel impacts above ``impact_load_factor`` times the static
     wheel load), ``rolled_over``, ``entrapped``, ``is_success``, ``sim_unstable``,
-    ``sinkage`` (mean over the wheels, m), ``sinkage_per_wheel``, ``slip`` (measured
-    mean longitudinal slip of the driven wheels), ``distance_driven`` (m),
-    ``sim_time`` (s), ``goal_distance`` (m), ``wheel_classes``.
+    ``sinkage`` (mean over the wheels, m), ``sinkage_per_wheel``, ``slip`` (mean of
+    ``slip_per_wheel`` over the driven wheels), ``slip_per_wheel`` (each wheel's
+    longitudinal slip ``(r w - v) / max(|r w|, |v|, floor)`` from its spin rate and its
+    hub's ground speed in MuJoCo, mean over the step; skidding negative),
+    ``spin_ratio`` (measured over commanded spin of the driven wheels, 0 when none is
+    driven), ``distance_driven`` (m), ``sim_time`` (s), ``goal_distance`` (m),
+    ``wheel_classes`` and ``wheel_grounds`` (index of :data:`marstta.envs.soils.GROUNDS`)
+    under each wheel.
 
     ## Reset options
     ``terrain`` (a :class:`Terrain` or the path of a saved one), ``start`` (x, y, yaw),
@@ -159,8 +171,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
 
     ## Physics
     MuJoCo step ``timestep_s`` (0.02 s), ``control_dt_s`` / ``timestep_s`` steps per
-    env step; heightfield at ``physics_resolution_m`` (0.05 m). Soil state (sinkage,
-    slip, grip) is updated once per env step from the filtered wheel loads.
+    env step; heightfield at ``physics_resolution_m`` (0.05 m). The soil's forces are
+    applied at every physics step; the ground under each wheel is looked up once per
+    env step.
 
     ## Arguments
     ``MarsTTAEnv(render_mode=None, config=None, **overrides)``: ``overrides`` are
@@ -200,10 +213,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         half = (np.arange(n) - (n - 1) / 2.0) * cfg.map_patch_resolution_m
         self._patch_y, self._patch_x = np.meshgrid(half, half, indexing="ij")
         self.rover = cfg.rover
-        self._soil = WheelSoil(len(WHEELS), WheelParams(radius_m=self.rover.wheel_radius_m,
-                                                        width_m=self.rover.wheel_width_m))
+        self._wheel = WheelParams(radius_m=self.rover.wheel_radius_m,
+                                  width_m=self.rover.wheel_width_m)
         self._static_load = 0.0
-        self._slip_measured = 0.0
         self.terrain: Terrain | None = None
         self._scene: Scene | None = None
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
@@ -260,15 +272,18 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._body_geoms = np.array([m.geom("chassis_box").id, m.geom("mast").id])
         self._drive = np.array([m.actuator(f"drive_{w}").id for w in WHEELS])
         self._steer = np.array([m.actuator(f"steer_{w}").id for w in STEERED])
-        self._touch = np.array([m.sensor_adr[m.sensor(f"touch_{w}").id] for w in WHEELS])
-        self._vel = np.array([m.sensor_adr[m.sensor(f"vel_{w}").id] for w in WHEELS])
         total_mass = float(m.body_subtreemass[self._chassis])
         self._static_load = total_mass * MARS_GRAVITY / len(WHEELS)
+        self._soil = WheelSoil(m, WHEELS, self._wheel, GROUNDS, self._static_load)
+        self._spin_cmd = np.zeros(len(WHEELS))
         # the ground truth, analysed once per terrain: task sampling, soil grade, and the
         # map patch unless the rover maps with its Navcam
         self._truth = GroundTruthMap(terrain, cfg.cost_map_resolution_m)
         self._labels = GridMap.from_layers(terrain.resolution, terrain.origin,
-                                           **{LABEL: terrain.labels})
+                                           **{LABEL: terrain.labels,
+                                              GROUND: ground_map(terrain.labels, terrain.seed,
+                                                                 terrain.metadata.get(
+                                                                     SAND_KINDS_KEY))})
         self._tasks = TaskSampler(self._truth.grid, cfg.clearance_m, cfg.corridor_clearance_m)
         if navcam:
             side = cfg.navcam_map_px
@@ -335,9 +350,12 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         mujoco.mj_resetData(m, d)
         d.qpos[:3] = [x, y, ground + self.rover.ride_height_m + 0.03]
         d.qpos[3:7] = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
-        m.geom_size[self._wheel_geoms, 0] = self.rover.wheel_radius_m
         self._soil.reset()
+        self._soil.clear(d)
         mujoco.mj_forward(m, d)
+        self._spin_cmd = np.zeros(len(WHEELS))
+        self._wheel_classes, self._wheel_grounds = self._ground_under_wheels(d)
+        self._soil.set_ground(self._wheel_grounds, self._spin_cmd)
         settle = int(round(self.config.settle_s / m.opt.timestep))
         if settle:
             mujoco.mj_step(m, d, settle)
@@ -381,7 +399,6 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._goal_dist = float(np.hypot(*(goal - self._last_xy)))
         self._history: deque = deque(maxlen=max(1, int(round(self.config.entrapment_window_s
                                                              / self._dt))))
-        self._slip_measured = 0.0
         self._last_obs = self._observation()
         info = self._info(False, False, False, False)
         if self.render_mode == "human":
@@ -399,6 +416,10 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         """Draw ``path`` ((K, 2) world x, y) in ``rgb_array`` frames; None removes it."""
         self.planned_path = None if path is None else self._check_path(path)
 
+    def drive_torque_nm(self) -> np.ndarray:
+        """(6,) torque of each wheel's drive now (N m), in ``WHEELS`` order."""
+        return self.data.actuator_force[self._drive].copy()
+
     def rover_pose(self) -> np.ndarray:
         """The chassis pose now: (3,) world x, y (m) and yaw (rad)."""
         _, _, yaw = _euler(self.data.xmat[self._chassis])
@@ -415,14 +436,19 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         speed = a[0] * rover.max_speed_mps
         curvature = rover.curvature(a[1] * rover.max_steer_rad)
         steer, v_wheel = wheel_commands(speed, curvature, rover)
-        self._apply_soil(v_wheel)
-        radius = m.geom_size[self._wheel_geoms, 0]
-        d.ctrl[self._drive] = v_wheel * (1.0 - self._soil.slip) / radius
+        self._spin_cmd = v_wheel / rover.wheel_radius_m
+        classes, grounds = self._ground_under_wheels(d)
+        self._wheel_classes, self._wheel_grounds = classes, grounds
+        self._soil.set_ground(grounds, self._spin_cmd)
+        d.ctrl[self._drive] = self._spin_cmd
         d.ctrl[self._steer] = steer
         unstable = False
         try:
             with np.errstate(all="ignore"):
-                mujoco.mj_step(m, d, self._n_sub)
+                for _ in range(self._n_sub):
+                    mujoco.mj_step1(m, d)
+                    self._soil.apply(d)
+                    mujoco.mj_step2(m, d)
         except mujoco.FatalError:
             unstable = True
         warn = sum(d.warning[w].number for w in _DIVERGENCE_WARNINGS)
@@ -437,17 +463,14 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         if self._steps % cfg.navcam_map_every == 0:
             self.perception.update()
         xy = d.xpos[self._chassis, :2].copy()
-        self._distance += float(np.hypot(*(xy - self._last_xy)))
+        moved = float(np.hypot(*(xy - self._last_xy)))
+        self._distance += moved
         self._last_xy = xy
-        v_fwd = d.sensordata[self._vel]
-        driven = np.abs(v_wheel) > 1e-3
-        slip = np.clip(1.0 - v_fwd / np.where(driven, v_wheel, 1.0), 0.0, 1.0)
-        self._slip_measured = float(slip[driven].mean()) if driven.any() else 0.0
         new_collisions = self._count_collisions()
         roll, pitch, _ = _euler(d.xmat[self._chassis])
         rolled = (abs(roll) > math.radians(cfg.roll_limit_deg)
                   or abs(pitch) > math.radians(cfg.pitch_limit_deg))
-        self._history.append((xy, abs(a[0]), float(self._soil.slip.mean())))
+        self._history.append((moved, abs(a[0]), self._spin_ratio()))
         entrapped = self._entrapped()
         dist = float(np.hypot(*(self.goal - xy)))
         success = dist <= cfg.goal_tolerance_m
@@ -468,23 +491,21 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         return self._last_obs, float(reward), terminated, bool(off_map and not terminated), info
 
     # ---- physics helpers --------------------------------------------------------------
-    def _apply_soil(self, v_wheel: np.ndarray) -> None:
-        m, d, truth = self.model, self.data, self._truth.grid
+    def _ground_under_wheels(self, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """(class id, ground id) under each wheel's hub (soil off the map)."""
         xy = d.xpos[self._wheel_bodies, :2]
         classes = self._labels.sample(LABEL, xy, fill=0)
-        load = d.sensordata[self._touch]
-        # grade from the terrain surface along the heading (not the chassis attitude, which
-        # the wheels' own ruts tilt): W tan(theta) = m g sin(theta) to push uphill
-        fwd = d.xmat[self._chassis].reshape(3, 3)[:2, 0]
-        fwd = fwd / max(float(np.hypot(*fwd)), 1e-9)
-        ahead = truth.sample(ELEVATION, xy + GRADE_BASE_M * fwd, fill=0.0)
-        behind = truth.sample(ELEVATION, xy - GRADE_BASE_M * fwd, fill=0.0)
-        slope = (ahead - behind) / (2.0 * GRADE_BASE_M)
-        grade = load * slope * np.sign(v_wheel)
-        self._soil.update(load, classes, grade, np.abs(v_wheel) > 1e-3, self._dt)
-        m.geom_size[self._wheel_geoms, 0] = self.rover.wheel_radius_m - self._soil.sinkage_m
-        m.geom_friction[self._wheel_geoms, 0] = self._soil.friction
-        self._wheel_classes = classes
+        return classes, self._labels.sample(GROUND, xy, fill=0).astype(np.int64)
+
+    def _driven(self) -> np.ndarray:
+        return np.abs(self._spin_cmd) > 1e-3
+
+    def _spin_ratio(self) -> float:
+        """Measured over commanded spin rate, mean over the driven wheels (0: none)."""
+        driven = self._driven()
+        if not driven.any():
+            return 0.0
+        return float(np.mean(self._soil.spin[driven] / np.abs(self._spin_cmd[driven])))
 
     def _count_collisions(self) -> int:
         """New collisions this step: body-ground contact onsets and wheel impact onsets.
@@ -526,11 +547,11 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         cfg, h = self.config, self._history
         if len(h) < h.maxlen:
             return False
-        progress = float(np.hypot(*(h[-1][0] - h[0][0])))
+        progress = float(sum(e[0] for e in h))
         throttle = float(np.mean([e[1] for e in h]))
-        slip = float(np.mean([e[2] for e in h]))
+        spin = float(np.mean([e[2] for e in h]))
         return (progress < cfg.entrapment_progress_m and throttle >= cfg.entrapment_min_throttle
-                and slip >= cfg.entrapment_min_slip)
+                and spin >= cfg.entrapment_min_spin)
 
     @property
     def map_margin_m(self) -> float:
@@ -576,6 +597,8 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         return obs
 
     def _info(self, success: bool, rolled: bool, entrapped: bool, unstable: bool) -> dict:
+        driven = self._driven()
+        slip = self._soil.slip
         return {
             "is_success": bool(success),
             "collisions": int(self._collisions),
@@ -584,13 +607,14 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             "sim_unstable": bool(unstable),
             "sinkage": float(self._soil.sinkage_m.mean()),
             "sinkage_per_wheel": self._soil.sinkage_m.copy(),
-            "slip": float(self._slip_measured),
-            "soil_slip": float(self._soil.slip.mean()),
+            "slip": float(slip[driven].mean()) if driven.any() else 0.0,
+            "slip_per_wheel": slip,
+            "spin_ratio": self._spin_ratio(),
             "distance_driven": float(self._distance),
             "sim_time": float(self._sim_time),
             "goal_distance": float(self._goal_dist),
-            "wheel_classes": np.array(getattr(self, "_wheel_classes",
-                                              np.zeros(len(WHEELS), np.uint8))),
+            "wheel_classes": np.array(self._wheel_classes),
+            "wheel_grounds": np.array(self._wheel_grounds),
         }
 
     # ---- rendering --------------------------------------------------------------------

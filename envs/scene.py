@@ -48,9 +48,11 @@ MAX_TEXTURE_SIDE = 2048
 #: Mars sky and light colours (RGB in [0, 1]).
 SKY_RGB = (0.80, 0.62, 0.45)
 SUN_DIRECTION = (-0.4, 0.3, -1.0)
-#: Friction of the ground geom: low, so that a wheel's own (soil-dependent) friction
-#: decides, MuJoCo combining the two by their maximum.
-GROUND_FRICTION = 0.05
+#: Friction and contact dimension of the ground geom: none, so that the other geom decides
+#: (MuJoCo takes the larger of the two): a wheel's own (its ground's, see
+#: :mod:`marstta.envs.terramechanics`), the chassis' and mast's 0.8.
+GROUND_FRICTION = 0.0
+GROUND_CONDIM = 1
 #: Name of the physics heightfield (asset and geom).
 TERRAIN_NAME = "terrain"
 #: Prefix of the names of the visual tiles (hfield, texture, material and geom).
@@ -273,7 +275,7 @@ def build_scene(terrain: Terrain, settings: SceneSettings | None = None,
     spec.worldbody.add_geom(
         name=TERRAIN_NAME, type=mujoco.mjtGeom.mjGEOM_HFIELD, hfieldname=TERRAIN_NAME,
         pos=[ox + cols * res / 2.0, oy + rows * res / 2.0, z_min],
-        contype=1, conaffinity=1, condim=3, friction=[GROUND_FRICTION, 0.005, 0.0001],
+        contype=1, conaffinity=1, condim=GROUND_CONDIM, friction=[GROUND_FRICTION, 0.005, 0.0001],
         **visual)
     spec.worldbody.add_light(name="sun", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
                              pos=[0.0, 0.0, 50.0],

@@ -1,8 +1,9 @@
 """Deformable soils of the wheel model (:mod:`marstta.envs.wheel_stress`), from published
 measurements: every parameter names its source, and a modelling choice says so.
 
-Work in progress for issue 19 (branch ``issue19-wheel-soil``): not yet used by the env.
-Sand comes in three kinds, which a terrain's sand patches will draw from:
+Each S5Mars class maps to one ground (:data:`CLASS_GROUND`): a deformable :class:`Soil`
+or :class:`RigidGround` (rock-like: MuJoCo's Coulomb contact). Sand comes in three kinds;
+each sand patch of a terrain draws one from the terrain's seed (:func:`ground_map`):
 
 * ``firm``: LETE sand (Wong), a dense sand: crossed with little slip;
 * ``loose``: the Land Locomotion Lab's dry sand (Bekker, Wong): crossed on the flat with
@@ -20,16 +21,22 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+from scipy import ndimage
+
+from marstta.core.classes import NUM_CLASSES, TerrainClass
+
 #: The parameter groups a source must cover.
 GROUPS = ("pressure-sinkage", "shear strength", "shear modulus", "stress peak",
           "slip-sinkage")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Soil:
     """One deformable soil: Bekker's ``n``, ``kc``, ``k_phi``; Mohr-Coulomb
     ``cohesion_pa``, ``friction_deg``; ``shear_modulus_m``; Wong-Reece ``c1``, ``c2``;
-    the slip-sinkage ``n_slip``; ``sources`` maps each of :data:`GROUPS` to its source."""
+    the slip-sinkage ``n_slip``; ``sources`` maps each of :data:`GROUPS` to its source.
+    Compared and hashed by identity (each soil is one object, named once)."""
 
     name: str
     n: float
@@ -98,14 +105,130 @@ DRIFT_SAND = Soil(
              "stress peak": _WR_LOOSE, "slip-sinkage": _SLIP_SINKAGE})
 
 MARS_SOIL = Soil(
-    "Mars soil", n=1.1, kc=180.2e3, k_phi=7130e3, cohesion_pa=1.5e3, friction_deg=30.0,
-    shear_modulus_m=0.015, c1=0.43, c2=0.32, n_slip=0.64,
-    sources={"pressure-sinkage": "Mars soil 1 (Opportunity), Zhou et al. 2014, Table III, "
-                                 "Reece form converted for b = 0.16 m [T]",
-             "shear strength": "cohesion: Zhou et al. 2014 soil 1 [T]; friction: Gale "
+    "Mars soil", n=1.1, kc=300.3e3, k_phi=7130e3, cohesion_pa=2.5e3, friction_deg=30.0,
+    shear_modulus_m=0.012, c1=0.43, c2=0.32, n_slip=0.64,
+    sources={"pressure-sinkage": "Mars soil 3, Zhou et al. 2014 (J. Field Robotics 31(1)), "
+                                 "Table III, Reece form converted for b = 0.16 m [T]",
+             "shear strength": "cohesion: Zhou et al. 2014 soil 3 [T]; friction: Gale "
                                "plains, Arvidson et al. 2014 [T]",
-             "shear modulus": "Zhou et al. 2014 soil 1: K 1.5 cm [T]",
+             "shear modulus": "Zhou et al. 2014 soil 3: K 1.2 cm [T]",
              "stress peak": _WR_COMPACT, "slip-sinkage": _SLIP_SINKAGE})
 
-#: The sand kinds a sand patch draws from.
+#: Wheel tracks: Mars soil compacted by an earlier pass.
+COMPACTED_SOIL = Soil(
+    "compacted soil", n=MARS_SOIL.n, kc=MARS_SOIL.kc, k_phi=2.0 * MARS_SOIL.k_phi,
+    cohesion_pa=MARS_SOIL.cohesion_pa, friction_deg=MARS_SOIL.friction_deg,
+    shear_modulus_m=MARS_SOIL.shear_modulus_m, c1=MARS_SOIL.c1, c2=MARS_SOIL.c2,
+    n_slip=MARS_SOIL.n_slip,
+    sources={**MARS_SOIL.sources,
+             "pressure-sinkage": "modelling choice: Mars soil with k_phi doubled "
+                                 "(a wheel's pass compacts it)"})
+
+
+@dataclass(frozen=True)
+class RigidGround:
+    """Rock-like ground: no sinkage, Coulomb grip ``tan(friction_deg)``."""
+
+    name: str
+    friction_deg: float
+    source: str
+
+    @property
+    def tan_phi(self) -> float:
+        return math.tan(math.radians(self.friction_deg))
+
+
+#: Bedrock, rocks and ridges.
+ROCK = RigidGround("rock", 35.0, "modelling choice: rock-on-metal grip tan(35 deg)")
+
+#: The sand kinds a sand patch draws from, and their probabilities.
 SAND_KINDS: dict[str, Soil] = {"firm": FIRM_SAND, "loose": LOOSE_SAND, "drift": DRIFT_SAND}
+SAND_KIND_WEIGHTS: dict[str, float] = {"firm": 0.3, "loose": 0.4, "drift": 0.3}
+
+#: Every ground of the wheel model, indexed by ground id (the values of
+#: :func:`ground_map`): Mars soil, compacted soil, rock, then the sand kinds.
+GROUNDS: tuple[Soil | RigidGround, ...] = (MARS_SOIL, COMPACTED_SOIL, ROCK,
+                                          *SAND_KINDS.values())
+#: Ground id of each sand kind.
+SAND_GROUND_ID: dict[str, int] = {kind: GROUNDS.index(soil)
+                                  for kind, soil in SAND_KINDS.items()}
+
+
+def _class_ground() -> np.ndarray:
+    ground = {
+        TerrainClass.SOIL: MARS_SOIL,
+        TerrainClass.BEDROCK: ROCK,
+        TerrainClass.ROCK: ROCK,
+        TerrainClass.ROVER: MARS_SOIL,  # a label error on the ground: treat as soil
+        TerrainClass.SKY: MARS_SOIL,  # likewise
+        TerrainClass.RIDGE: ROCK,
+        TerrainClass.TRACE: COMPACTED_SOIL,
+        TerrainClass.SAND: SAND_KINDS["loose"],  # replaced per patch by ground_map
+        TerrainClass.HOLE: MARS_SOIL,  # a pit in soil: its geometry is in the heightfield
+    }
+    table = np.array([GROUNDS.index(ground[c]) for c in TerrainClass], dtype=np.uint8)
+    assert len(table) == NUM_CLASSES
+    return table
+
+
+#: Ground id of each S5Mars class id (sand: see :func:`ground_map`).
+CLASS_GROUND: np.ndarray = _class_ground()
+
+#: Stream of the terrain seed that draws the sand kinds (apart from the generator's).
+SAND_KIND_STREAM = 0x5A4D
+
+
+#: Terrain metadata key that sets the sand kinds instead of the seed's draw: one kind
+#: name for every patch, or a list with one per patch in :func:`sand_patches` order.
+SAND_KINDS_KEY = "sand_patch_kinds"
+
+
+def sand_patches(labels: np.ndarray, seed: int | None, kinds: str | list[str] | None = None
+                 ) -> tuple[np.ndarray, list[str]]:
+    """The sand patches of a class map and the kind of each.
+
+    A patch is a 4-connected region of sand cells, numbered in raster order of its first
+    cell. Returns the (rows, cols) int32 patch index (0 off sand, patch ``i`` is
+    ``i + 1``) and each patch's kind: ``kinds`` when given (one name for all, or one per
+    patch), else drawn with :data:`SAND_KIND_WEIGHTS` from
+    ``default_rng([seed, SAND_KIND_STREAM])`` (seed None: 0)."""
+    patch, count = ndimage.label(np.asarray(labels) == TerrainClass.SAND)
+    if kinds is not None:
+        names = [kinds] * count if isinstance(kinds, str) else list(kinds)
+        bad = sorted(set(names) - set(SAND_KINDS))
+        if len(names) != count or bad:
+            raise ValueError(f"sand kinds must be one of {sorted(SAND_KINDS)} for each of "
+                             f"the {count} patches, got {kinds!r}")
+        return patch.astype(np.int32), names
+    names = list(SAND_KIND_WEIGHTS)
+    weights = np.array([SAND_KIND_WEIGHTS[k] for k in names])
+    rng = np.random.default_rng([0 if seed is None else int(seed), SAND_KIND_STREAM])
+    drawn = rng.choice(len(names), size=count, p=weights / weights.sum())
+    return patch.astype(np.int32), [names[k] for k in drawn]
+
+
+def ground_map(labels: np.ndarray, seed: int | None, kinds: str | list[str] | None = None
+               ) -> np.ndarray:
+    """Ground id (index of :data:`GROUNDS`) of every cell of a class map: uint8 (rows,
+    cols); each sand patch gets its kind from :func:`sand_patches`."""
+    labels = np.asarray(labels)
+    ground = CLASS_GROUND[labels]
+    patch, names = sand_patches(labels, seed, kinds)
+    if names:
+        per_patch = np.array([0] + [SAND_GROUND_ID[k] for k in names], dtype=np.uint8)
+        sand = patch > 0
+        ground[sand] = per_patch[patch[sand]]
+    return ground
+
+
+def sand_summary(labels: np.ndarray, seed: int | None,
+                 kinds: str | list[str] | None = None) -> dict[str, dict[str, float]]:
+    """Per sand kind: the number of patches and their share of the map's cells (JSON,
+    for a terrain's metadata)."""
+    patch, names = sand_patches(labels, seed, kinds)
+    cells = np.bincount(patch.ravel(), minlength=len(names) + 1)[1:]
+    out = {}
+    for kind in SAND_KIND_WEIGHTS:
+        mine = [i for i, k in enumerate(names) if k == kind]
+        out[kind] = {"patches": len(mine), "fraction": float(cells[mine].sum()) / patch.size}
+    return out

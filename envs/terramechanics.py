@@ -1,283 +1,310 @@
-"""Wheel-soil interaction for rigid MuJoCo contacts: Bekker sinkage, Wong's compaction
-resistance and Janosi-Hanamoto slip-dependent traction, per terrain class.
+"""Wheel-soil forces in MuJoCo: the Wong-Reece wheel model drives the rover on soft ground.
 
-MuJoCo's contacts are rigid, so the soil is modelled here and fed back through three
-of MuJoCo's own mechanisms, all set once per control step (stable, and cheap):
+Each physics step, between ``mj_step1`` and ``mj_step2``, :meth:`WheelSoil.apply` reads
+every wheel's state as MuJoCo measures it and applies the soil's forces:
 
-* **sinkage** shrinks the wheel's collision sphere to ``r - z``: the hub, and with it
-  the visual wheel, settles ``z`` into the ground while the contact stays rigid;
-* **traction limit**: the wheel's Coulomb friction is set to ``F_max / W`` with the
-  Mohr-Coulomb soil thrust ``F_max = A c + W tan(phi)``, so a wheel whose soil
-  cannot carry the shear slides in the solver (on slopes, sideways);
-* **slip**: the drive servo's target spin is reduced to ``(1 - s)`` of the commanded
-  one, ``s`` the Janosi-Hanamoto slip at which the thrust ``F_t(s)`` balances the
-  load on the wheel (compaction resistance plus grade). The rover's ground speed
-  then follows the slip through the rigid rolling contact.
+* **slip** ``s = (r w - v_x) / max(|r w|, |v_x|, v_floor)`` from the spin rate ``w``
+  (the spin joint's velocity) and the hub's ground speed ``v_x`` along the wheel's
+  heading (the hub site's velocimeter); driving positive, skidding negative, in reverse
+  the same with both signs flipped; ``v_floor`` keeps it finite at rest. **Slip angle**
+  ``beta = atan2(v_y, max(|v_x|, v_floor))``, ``v_y`` along the axle. Both relax towards
+  their measured values over ``relaxation_m`` of travel: the shear needs some travel to
+  build up (the relaxation length of tyre models);
+* **load** ``W``: the wheel's touch sensor (normal contact force of the previous step),
+  low-pass filtered;
+* the soil's **thrust** (shear) and **motion resistance** ``R`` (normal stress; their
+  difference is the drawbar pull ``F_x``), **lateral force** ``F_y`` and **resisting
+  torque** ``T`` at that slip, slip angle and load (:mod:`marstta.envs.wheel_stress`,
+  from a table built once per soil) act on the wheel body through ``xfrc_applied``: the
+  forces at the hub along the heading and the axle, the torque ``-T`` about the axle,
+  exactly the resultant of the stresses on the rim (normal stresses pass through the
+  axle). ``R`` opposes the hub's motion in either direction and fades to zero below
+  ``hold_speed_mps``, so a rover whose thrust cannot overcome it stands (or creeps a few
+  mm/s) with its wheels spinning instead of being pushed backwards. The drive servo
+  balances ``T``, so a wheel spins at the commanded rate up to the servo's limit; the
+  pull at that slip, against the grade, decides whether the rover moves;
+* **sinkage** ``z`` from the same load balance (slip-sinkage included) lowers the hub:
+  the wheel's collision sphere shrinks to ``r - z`` (lagged), and the rigid contact
+  carries the load there. It has no friction while the wheel drives on soil
+  (``condim`` 1): the tangential forces are the soil model's alone.
 
-Equations (Wong, *Theory of Ground Vehicles*, 4th ed., 2008, chapter 2; Bekker 1969):
+**Mechanism and stability.** ``xfrc_applied`` is set at every 0.02 s physics step:
+held for a 0.2 s control step, a force whose slope reaches ``dF/dv ~ 1000 N s/m`` per
+wheel oscillates; per physics step, with the relaxation and the spin dof's implicit
+velocity servo (``implicitfast``) plus the drive's reflected armature, it is stable. A
+Python passive callback would be global to the process and cost the same. Letting
+MuJoCo's friction carry the resistance (a non-spinning sliding contact) was tried and
+dropped: a sphere sliding over the heightfield hops at this time step.
 
-* rigid-wheel static sinkage (Bekker):
-  ``z0 = (3 W / ((3 - n) k sqrt(D)))^(2 / (2n + 1))``, ``k = kc / b + k_phi``;
-* slip sinkage: a slipping wheel digs itself in. Balancing the soil it excavates
-  (rate proportional to ``s``) with the fresh soil it rolls onto (rate proportional to
-  ``1 - s``) gives ``z = z0 + z_dig s / (1 - s)``, capped at ``max_sinkage_fraction r``;
-  ``z_dig`` is a per-class model parameter (zero on firm ground), the phenomenon is
-  the slip-sinkage measured by Ding et al. (J. Field Robotics 28(2), 2011);
-* compaction resistance: ``R_c = b k z^(n+1) / (n + 1)``;
-* contact length ``l = r acos(1 - z / r)``, area ``A = b l``;
-* thrust (Janosi-Hanamoto, integrated over the contact):
-  ``F_t(s) = F_max (1 - K / (s l) (1 - exp(-s l / K)))``.
-
-The soil table (:data:`SOIL_TABLE`) is the one place the class parameters live.
+**Rigid ground** (bedrock, rocks, ridges) keeps MuJoCo's Coulomb contact with the
+ground's ``tan(phi)``; a **braked** wheel (commanded spin zero) on soil skids: Coulomb
+contact with the soil's skid coefficient ``-F_x(s = -1) / W`` at the static load.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cache
 
+import mujoco
 import numpy as np
+from numba import njit
 
-from marstta.core.classes import NUM_CLASSES, TerrainClass
-from marstta.core.validation import non_negative, positive, unit_interval
+from marstta.core.validation import positive, unit_interval
 
+from .soils import GROUNDS, RigidGround, Soil
+from .wheel_stress import (
+    TABLE_SLIP_ANGLES,
+    TABLE_SLIPS,
+    build_table,
+    table_entry_angles,
+    table_forces,
+)
 
-@dataclass(frozen=True)
-class SoilParams:
-    """Bekker-Wong parameters of one terrain class (SI units).
-
-    ``n`` exponent, ``kc`` N/m^(n+1), ``k_phi`` N/m^(n+2), ``cohesion_pa`` Pa,
-    ``friction_deg`` internal friction angle, ``shear_modulus_m`` Janosi-Hanamoto K
-    in metres, ``slip_sinkage_m`` the ``z_dig`` of the slip-sinkage law. ``rigid``
-    marks rock-like ground: no sinkage, Coulomb grip ``tan(friction_deg)``.
-    """
-
-    name: str
-    n: float = 1.0
-    kc: float = 0.0
-    k_phi: float = 1.0
-    cohesion_pa: float = 0.0
-    friction_deg: float = 30.0
-    shear_modulus_m: float = 0.01
-    slip_sinkage_m: float = 0.0
-    rigid: bool = False
-    source: str = ""
-
-    def __post_init__(self) -> None:
-        positive("n", self.n)
-        non_negative("kc", self.kc)
-        positive("k_phi", self.k_phi)
-        non_negative("cohesion_pa", self.cohesion_pa)
-        phi = positive("friction_deg", self.friction_deg)
-        if phi >= 90.0:
-            raise ValueError(f"friction_deg must be < 90, got {phi}")
-        positive("shear_modulus_m", self.shear_modulus_m)
-        non_negative("slip_sinkage_m", self.slip_sinkage_m)
-
-
-#: MSS-A Mars soil simulant pressure-sinkage values (n, kc, k_phi) as quoted in issue 4,
-#: with the cohesion and friction angle of Martian "crusty to cloddy" soil from
-#: Moore et al., USGS Prof. Paper 1389 (1987), Table 18 (Viking lander sites).
-MARS_SOIL = SoilParams(
-    "soil", n=0.63, kc=18.7e3, k_phi=763e3, cohesion_pa=1100.0, friction_deg=30.8,
-    shear_modulus_m=0.01,
-    source="MSS-A (n, kc, k_phi); Moore et al. 1987 crusty-to-cloddy (c, phi)")
-
-#: Loose aeolian drift: Bekker values of the Land Locomotion Lab's dry sand (Wong 2008,
-#: Table 2.3: n = 1.1, kc = 0.99 kN/m^(n+1), k_phi = 1528.43 kN/m^(n+2)), the cohesion
-#: and friction of Martian drift material (Moore et al. 1987: c = 1.6 kPa, phi = 18 deg),
-#: K = 2.5 cm (loose sand, Wong 2008) and a slip-sinkage depth chosen so that a slipping
-#: wheel digs in, as Spirit's did at Troy (2009): the class is a trap, as TTA-GEP says.
-MARS_DRIFT_SAND = SoilParams(
-    "sand", n=1.1, kc=0.99e3, k_phi=1528.43e3, cohesion_pa=1600.0, friction_deg=18.0,
-    shear_modulus_m=0.025, slip_sinkage_m=0.04,
-    source="Wong 2008 LLL dry sand (n, kc, k_phi); Moore et al. 1987 drift (c, phi)")
-
-#: Wheel tracks: the same soil, compacted (k_phi doubled, an assumption), no digging.
-COMPACTED_SOIL = SoilParams(
-    "trace", n=0.63, kc=18.7e3, k_phi=1526e3, cohesion_pa=1100.0, friction_deg=30.8,
-    shear_modulus_m=0.008, source="MARS_SOIL with k_phi doubled (assumed)")
-
-#: Bedrock, rocks and ridges: rigid, rock-on-metal grip ~ tan(35 deg) (assumed).
-ROCK_GROUND = SoilParams("rock", friction_deg=35.0, rigid=True, source="rigid (assumed)")
-
-
-def _default_table() -> tuple[SoilParams, ...]:
-    table = {
-        TerrainClass.SOIL: MARS_SOIL,
-        TerrainClass.BEDROCK: ROCK_GROUND,
-        TerrainClass.ROCK: ROCK_GROUND,
-        TerrainClass.ROVER: MARS_SOIL,  # a label error on the ground: treat as soil
-        TerrainClass.SKY: MARS_SOIL,  # likewise
-        TerrainClass.RIDGE: ROCK_GROUND,
-        TerrainClass.TRACE: COMPACTED_SOIL,
-        TerrainClass.SAND: MARS_DRIFT_SAND,
-        TerrainClass.HOLE: MARS_SOIL,  # a pit in soil: its geometry is in the heightfield
-    }
-    return tuple(table[c] for c in TerrainClass)
-
-
-#: Soil parameters per S5Mars class id: the one table of the project.
-SOIL_TABLE: tuple[SoilParams, ...] = _default_table()
+#: Spin rates (rad/s) below this count as a braked wheel.
+BRAKED_SPIN_RADPS = 1e-3
 
 
 @dataclass(frozen=True)
 class WheelParams:
-    """Wheel and model settings: radius and width (m), lag, caps and floors."""
+    """Wheel and coupling settings.
+
+    ``radius_m``, ``width_m`` the wheel (m); ``max_sinkage_fraction`` the sinkage cap
+    as a fraction of the radius; ``slip_floor_mps`` the speed floor of the slip and slip
+    angle (m/s); ``hold_speed_mps`` the hub speed below which the motion resistance
+    fades linearly to zero (m/s); ``load_lag_s`` the time constant of the load filter and
+    ``sinkage_lag_s`` that of the collision sphere's sinkage (s); ``relaxation_m`` the
+    distance (wheel rim or hub travel, m) over which the soil's shear follows a change
+    of slip (a modelling choice of the order of the shear moduli K, 1.2-2.5 cm, as the
+    relaxation length of tyre models; it also keeps the explicit forces stable on the
+    light bogie modes); ``min_load_n`` below this load (N) a wheel is in the air.
+    """
 
     radius_m: float = 0.13
     width_m: float = 0.16
-    #: time constant of the sinkage and slip states, s (smooths the per-step feedback)
-    lag_s: float = 0.6
-    #: time constant of the wheel-load filter, s: contact forces sampled once per control
-    #: step bounce; the soil responds to the mean load
-    load_lag_s: float = 1.0
-    #: sinkage cap as a fraction of the wheel radius
     max_sinkage_fraction: float = 0.6
-    #: loads below this (N) count as a wheel in the air
+    slip_floor_mps: float = 0.05
+    hold_speed_mps: float = 0.01
+    load_lag_s: float = 0.1
+    sinkage_lag_s: float = 0.3
+    relaxation_m: float = 0.02
     min_load_n: float = 1.0
-    #: Coulomb friction bounds handed to MuJoCo
-    min_friction: float = 0.05
-    max_friction: float = 1.5
 
     def __post_init__(self) -> None:
         positive("radius_m", self.radius_m)
         positive("width_m", self.width_m)
-        positive("lag_s", self.lag_s)
-        positive("load_lag_s", self.load_lag_s)
-        f = unit_interval("max_sinkage_fraction", self.max_sinkage_fraction)
-        if f == 0.0:
+        if unit_interval("max_sinkage_fraction", self.max_sinkage_fraction) == 0.0:
             raise ValueError("max_sinkage_fraction must be > 0")
+        positive("slip_floor_mps", self.slip_floor_mps)
+        positive("hold_speed_mps", self.hold_speed_mps)
+        positive("load_lag_s", self.load_lag_s)
+        positive("sinkage_lag_s", self.sinkage_lag_s)
+        positive("relaxation_m", self.relaxation_m)
         positive("min_load_n", self.min_load_n)
-        lo = positive("min_friction", self.min_friction)
-        if positive("max_friction", self.max_friction) < lo:
-            raise ValueError("max_friction must be >= min_friction")
+
+    @property
+    def max_sinkage_m(self) -> float:
+        return self.max_sinkage_fraction * self.radius_m
 
 
-def static_sinkage(load: np.ndarray, n: np.ndarray, k: np.ndarray, diameter: float) -> np.ndarray:
-    """Bekker rigid-wheel sinkage (m) under ``load`` (N), exponent ``n``, modulus ``k``."""
-    w = np.maximum(load, 0.0)
-    return (3.0 * w / ((3.0 - n) * k * math.sqrt(diameter))) ** (2.0 / (2.0 * n + 1.0))
+@cache
+def soil_table(soil: Soil, wheel: WheelParams) -> np.ndarray:
+    """The :func:`~marstta.envs.wheel_stress.build_table` table of ``soil`` under
+    ``wheel`` (built once per process)."""
+    b = wheel.width_m
+    return build_table(wheel.radius_m, b, soil.n, soil.n_slip, soil.k(b), soil.cohesion_pa,
+                       soil.tan_phi, soil.shear_modulus_m, soil.shear_modulus_m, soil.c1,
+                       soil.c2, wheel.max_sinkage_m)
 
 
-def compaction_resistance(z: np.ndarray, n: np.ndarray, k: np.ndarray, width: float) -> np.ndarray:
-    """Wong's compaction resistance (N) of a wheel of ``width`` (m) at sinkage ``z`` (m)."""
-    return width * k * np.maximum(z, 0.0) ** (n + 1.0) / (n + 1.0)
 
 
-def contact_length(z: np.ndarray, radius: float) -> np.ndarray:
-    """Arc length (m) of the wheel-soil contact at sinkage ``z`` (m)."""
-    return radius * np.arccos(np.clip(1.0 - z / radius, -1.0, 1.0))
+
+#: Columns of the per-wheel id array handed to the kernel.
+_VEL, _TOUCH, _SPIN, _BODY, _SITE, _GEOM = range(6)
+#: Wheel contact modes: rigid ground (Coulomb contact), soft ground driven (frictionless
+#: contact, soil forces), soft ground braked (Coulomb skid).
+RIGID, SOFT, BRAKED = 0, 1, -1
 
 
-def thrust_fraction(x: np.ndarray) -> np.ndarray:
-    """Janosi-Hanamoto ``F_t / F_max`` as a function of ``x = s l / K`` (>= 0)."""
-    x = np.asarray(x, dtype=np.float64)
-    safe = np.where(x > 1e-9, x, 1.0)
-    return np.where(x > 1e-9, 1.0 - (-np.expm1(-safe)) / safe, 0.5 * x)
+@njit(cache=True)
+def _soil_step(sensordata, qvel, site_xmat, xfrc, geom_size, ids, mode, table_of, tables,
+               theta1, slips, angles, radius, floor, hold_speed, min_load, load_alpha,
+               sink_alpha, relax_per_m, dt, load, sinkage, slip_state, out):
+    """One physics step of every wheel (module docstring). ``out`` (n, 6) accumulates
+    slip, slip angle, |spin| (rad/s), drawbar pull (N), torque (N m) and motion
+    resistance (N) per wheel."""
+    for i in range(ids.shape[0]):
+        a = ids[i, _VEL]
+        vx, vy = sensordata[a], sensordata[a + 1]
+        w = qvel[ids[i, _SPIN]]
+        rim = radius * w
+        sgn = 1.0
+        if abs(rim) > 1e-9:
+            sgn = 1.0 if rim > 0.0 else -1.0
+        elif vx < 0.0:
+            sgn = -1.0
+        speed = max(abs(rim), abs(vx), floor)
+        slip = sgn * (rim - vx) / speed
+        beta = math.atan2(vy, max(abs(vx), floor))
+        # the shear builds up over the relaxation length: a first-order lag in distance
+        relax = 1.0 - math.exp(-speed * dt * relax_per_m)
+        slip_state[i, 0] += relax * (min(max(slip, -1.0), 1.0) - slip_state[i, 0])
+        slip_state[i, 1] += relax * (beta - slip_state[i, 1])
+        load[i] += load_alpha * (max(sensordata[ids[i, _TOUCH]], 0.0) - load[i])
+        body = ids[i, _BODY]
+        fx = fy = tq = rs = 0.0
+        z_target = 0.0
+        if mode[i] == 1 and load[i] > min_load:
+            z_target, fx, fy, tq, rs = table_forces(tables[table_of[i]], theta1, slips,
+                                                    angles, radius, load[i],
+                                                    slip_state[i, 0], slip_state[i, 1])
+            # the normal stress resists the hub's motion, in either direction, and
+            # vanishes with it (below hold_speed it grows linearly: a stiff, stable hold)
+            hold = min(max(sgn * vx / hold_speed, -1.0), 1.0)
+            pull = sgn * (fx + rs * (1.0 - hold))
+            tq *= sgn
+            m = site_xmat[ids[i, _SITE]]  # heading (site x) and axle (site y) in the world
+            for k in range(3):
+                xfrc[body, k] = pull * m[3 * k] + fy * m[3 * k + 1]
+                xfrc[body, 3 + k] = -tq * m[3 * k + 1]
+        else:
+            for k in range(6):
+                xfrc[body, k] = 0.0
+            if mode[i] != 0:  # braked, or lifted, on soil: the rut stays
+                z_target = sinkage[i]
+        sinkage[i] += sink_alpha * (z_target - sinkage[i])
+        geom_size[ids[i, _GEOM], 0] = radius - sinkage[i]
+        out[i, 0] += slip
+        out[i, 1] += beta
+        out[i, 2] += abs(w)
+        out[i, 3] += sgn * fx
+        out[i, 4] += tq
+        out[i, 5] += rs
 
 
-#: Tabulated x = s l / K for the inverse of :func:`thrust_fraction` (monotone).
-_X_TABLE = np.concatenate([np.linspace(0.0, 2.0, 81), np.geomspace(2.05, 1e4, 200)])
-_G_TABLE = thrust_fraction(_X_TABLE)
-
-
-def slip_for_thrust(fraction: np.ndarray, contact_m: np.ndarray, shear_modulus_m: np.ndarray
-                    ) -> np.ndarray:
-    """Slip in [0, 1] at which the thrust reaches ``fraction`` of ``F_max``.
-
-    1 where even full slip does not deliver it (the wheel spins in place).
-    """
-    x_full = contact_m / shear_modulus_m  # x at s = 1
-    need = np.clip(fraction, 0.0, None)
-    x = np.interp(np.minimum(need, _G_TABLE[-1]), _G_TABLE, _X_TABLE)
-    slip = np.where(need >= thrust_fraction(x_full), 1.0, x / np.maximum(x_full, 1e-12))
-    return np.clip(slip, 0.0, 1.0)
-
-
-def _table_arrays(table: tuple[SoilParams, ...], width: float) -> dict[str, np.ndarray]:
-    """Per-class parameter arrays, indexed by class id."""
-    if len(table) != NUM_CLASSES:
-        raise ValueError(f"soil table needs {NUM_CLASSES} entries, got {len(table)}")
-    return {
-        "n": np.array([p.n for p in table]),
-        "k": np.array([p.kc / width + p.k_phi for p in table]),
-        "c": np.array([p.cohesion_pa for p in table]),
-        "tan_phi": np.array([math.tan(math.radians(p.friction_deg)) for p in table]),
-        "K": np.array([p.shear_modulus_m for p in table]),
-        "dig": np.array([p.slip_sinkage_m for p in table]),
-        "rigid": np.array([p.rigid for p in table]),
-    }
-
-
-@dataclass
 class WheelSoil:
-    """Per-wheel soil state and its update; arrays have one entry per wheel.
+    """The soil under the rover's wheels, coupled to a MuJoCo model (module docstring).
 
-    Attributes
-    ----------
-    sinkage_m, slip : current (lagged) sinkage (m) and model slip in [0, 1].
-    load_n : filtered normal load per wheel, N.
-    friction : Coulomb coefficient to hand to MuJoCo per wheel.
-    resistance_n : compaction resistance (N) per wheel.
+    Call :meth:`set_ground` once per control step with the ground under each wheel and
+    its commanded spin, and :meth:`apply` at every physics step between ``mj_step1``
+    and ``mj_step2``. After a control step, :attr:`slip`, :attr:`slip_angle`,
+    :attr:`spin`, :attr:`pull_n`, :attr:`torque_nm` and :attr:`resistance_n` hold each
+    wheel's mean over it, :attr:`sinkage_m` its sinkage now.
     """
 
-    n_wheels: int
-    wheel: WheelParams = field(default_factory=WheelParams)
-    table: tuple[SoilParams, ...] = SOIL_TABLE
+    def __init__(self, model: mujoco.MjModel, wheel_names: tuple[str, ...],
+                 wheel: WheelParams | None = None,
+                 grounds: tuple[Soil | RigidGround, ...] = GROUNDS,
+                 static_load_n: float = 100.0) -> None:
+        self.wheel = wheel or WheelParams()
+        self.grounds = grounds
+        m = self._model = model
 
-    def __post_init__(self) -> None:
-        if self.n_wheels < 1:
-            raise ValueError(f"n_wheels must be >= 1, got {self.n_wheels}")
-        self._p = _table_arrays(self.table, self.wheel.width_m)
+        def sensor(name: str) -> int:
+            return int(m.sensor_adr[m.sensor(name).id])
+
+        self._ids = np.array([[sensor(f"vel_{w}"), sensor(f"touch_{w}"),
+                               m.jnt_dofadr[m.joint(f"spin_{w}").id], m.body(f"wheel_{w}").id,
+                               m.site(f"hub_{w}").id, m.geom(f"wheel_{w}").id]
+                              for w in wheel_names], np.int64)
+        soils = [g for g in grounds if isinstance(g, Soil)]
+        self._table_of_ground = np.array([soils.index(g) if isinstance(g, Soil) else -1
+                                          for g in grounds], np.int64)
+        self._tables = np.stack([soil_table(s, self.wheel) for s in soils])
+        self._theta1 = table_entry_angles(self.wheel.radius_m, self.wheel.max_sinkage_m)
+        w = static_load_n
+        # Coulomb coefficient per ground: rigid tan(phi); soil: the skid of a braked wheel
+        self._mu = np.array([g.tan_phi if isinstance(g, RigidGround)
+                             else -table_forces(self._tables[self._table_of_ground[k]],
+                                                self._theta1, TABLE_SLIPS, TABLE_SLIP_ANGLES,
+                                                self.wheel.radius_m, w, -1.0, 0.0)[1] / w
+                             for k, g in enumerate(grounds)])
+        self._static_load = w
+        n = len(wheel_names)
+        self._mode = np.zeros(n, np.int64)
+        self._table = np.zeros(n, np.int64)
+        self._acc = np.zeros((n, 6))
+        self._steps = 0
         self.reset()
 
     def reset(self) -> None:
-        """Forget the soil state (wheels at rest on the surface)."""
-        self.sinkage_m = np.zeros(self.n_wheels)
-        self.slip = np.zeros(self.n_wheels)
-        self.load_n = np.full(self.n_wheels, np.nan)  # filtered load; NaN until the first
-        self.friction = np.full(self.n_wheels, 0.8)
-        self.resistance_n = np.zeros(self.n_wheels)
+        """Forget the soil state: wheels on the surface at the static load."""
+        n = len(self._ids)
+        self._load = np.full(n, self._static_load)
+        self.sinkage_m = np.zeros(n)
+        self._slip_state = np.zeros((n, 2))  # relaxed slip and slip angle
+        self.ground = np.zeros(n, np.int64)
+        self._mean = np.zeros((n, 6))
+        self._model.geom_size[self._ids[:, _GEOM], 0] = self.wheel.radius_m
 
-    def update(self, load_n: np.ndarray, classes: np.ndarray, grade_n: np.ndarray,
-               driving: np.ndarray, dt: float) -> None:
-        """Advance the state by ``dt`` seconds.
+    def set_ground(self, ground: np.ndarray, spin_cmd: np.ndarray) -> None:
+        """Ground id (index of ``grounds``) under each wheel and its commanded spin
+        (rad/s) for the coming control step: sets each wheel's contact (frictionless on
+        soil while driven, Coulomb otherwise)."""
+        g = np.asarray(ground, dtype=np.int64)
+        self.ground = g
+        table = self._table_of_ground[g]
+        braked = np.abs(np.asarray(spin_cmd, dtype=np.float64)) < BRAKED_SPIN_RADPS
+        self._mode = np.where(table >= 0, np.where(braked, BRAKED, SOFT), RIGID)
+        self._table = table
+        m, geom = self._model, self._ids[:, _GEOM]
+        m.geom_condim[geom] = np.where(self._mode == SOFT, 1, 3)
+        m.geom_friction[geom, 0] = self._mu[g]
+        self._acc[:] = 0.0
+        self._steps = 0
 
-        Parameters
-        ----------
-        load_n : (n_wheels,) normal load per wheel, N (low-pass filtered here).
-        classes : (n_wheels,) terrain class id under each wheel.
-        grade_n : (n_wheels,) gravity force along the wheel's heading to overcome
-            (uphill positive), N.
-        driving : (n_wheels,) bool, True where the wheel is commanded to turn; a wheel
-            at rest neither slips nor digs.
-        dt : time step, s.
-        """
-        p, w = self._p, self.wheel
-        cls = np.asarray(classes, dtype=np.int64)
-        raw = np.maximum(np.asarray(load_n, dtype=np.float64), 0.0)
-        beta = 1.0 - math.exp(-dt / w.load_lag_s)
-        self.load_n = np.where(np.isnan(self.load_n), raw, self.load_n + beta * (raw - self.load_n))
-        load = self.load_n
-        n, k, rigid = p["n"][cls], p["k"][cls], p["rigid"][cls]
-        z_cap = w.max_sinkage_fraction * w.radius_m
-        z0 = static_sinkage(load, n, k, 2.0 * w.radius_m)
-        s = self.slip
-        z_target = z0 + p["dig"][cls] * s / np.maximum(1.0 - s, 1e-6)
-        z_target = np.where(rigid, 0.0, np.minimum(z_target, z_cap))
-        alpha = 1.0 - math.exp(-dt / w.lag_s)
-        self.sinkage_m = self.sinkage_m + alpha * (z_target - self.sinkage_m)
-        z = self.sinkage_m
-        resistance = np.where(rigid, 0.0, compaction_resistance(z, n, k, w.width_m))
-        length = np.maximum(contact_length(z, w.radius_m), 1e-3)
-        f_max = w.width_m * length * p["c"][cls] + load * p["tan_phi"][cls]
-        in_contact = load > w.min_load_n
-        moving = np.asarray(driving, dtype=bool) & in_contact
-        need = (resistance + np.asarray(grade_n, dtype=np.float64)) / np.maximum(f_max, 1e-9)
-        s_target = np.where(rigid | ~moving, 0.0,
-                            slip_for_thrust(need, length, p["K"][cls]))
-        self.slip = self.slip + alpha * (s_target - self.slip)
-        mu = np.where(in_contact, f_max / np.maximum(load, 1e-9), p["tan_phi"][cls])
-        self.friction = np.clip(mu, w.min_friction, w.max_friction)
-        self.resistance_n = resistance
+    def apply(self, data: mujoco.MjData) -> None:
+        """The soil forces of one physics step (call between ``mj_step1`` and
+        ``mj_step2``)."""
+        w, m = self.wheel, self._model
+        dt = m.opt.timestep
+        _soil_step(data.sensordata, data.qvel, data.site_xmat, data.xfrc_applied,
+                   m.geom_size, self._ids, self._mode, self._table, self._tables,
+                   self._theta1, TABLE_SLIPS, TABLE_SLIP_ANGLES, w.radius_m,
+                   w.slip_floor_mps, w.hold_speed_mps, w.min_load_n,
+                   1.0 - math.exp(-dt / w.load_lag_s), 1.0 - math.exp(-dt / w.sinkage_lag_s),
+                   1.0 / w.relaxation_m, dt,
+                   self._load, self.sinkage_m, self._slip_state, self._acc)
+        self._steps += 1
+        self._mean = self._acc / self._steps
+
+    def clear(self, data: mujoco.MjData) -> None:
+        """Remove the soil's applied forces (before settling or after a reset)."""
+        data.xfrc_applied[self._ids[:, _BODY]] = 0.0
+
+    @property
+    def slip(self) -> np.ndarray:
+        """(n,) measured slip per wheel, mean over the last control step."""
+        return self._mean[:, 0].copy()
+
+    @property
+    def slip_angle(self) -> np.ndarray:
+        """(n,) slip angle per wheel (rad), mean over the last control step."""
+        return self._mean[:, 1].copy()
+
+    @property
+    def spin(self) -> np.ndarray:
+        """(n,) |spin rate| per wheel (rad/s), mean over the last control step."""
+        return self._mean[:, 2].copy()
+
+    @property
+    def pull_n(self) -> np.ndarray:
+        """(n,) the model's drawbar pull per wheel along its heading (N), mean."""
+        return self._mean[:, 3].copy()
+
+    @property
+    def torque_nm(self) -> np.ndarray:
+        """(n,) soil resisting torque per wheel (N m), mean."""
+        return self._mean[:, 4].copy()
+
+    @property
+    def resistance_n(self) -> np.ndarray:
+        """(n,) the normal stress's motion resistance per wheel (N), mean."""
+        return self._mean[:, 5].copy()
+
+    @property
+    def load_n(self) -> np.ndarray:
+        """(n,) filtered normal load per wheel (N)."""
+        return self._load.copy()

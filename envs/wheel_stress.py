@@ -38,7 +38,10 @@ about 3.5 times the sinkage at 60 % slip), which the static balance alone does n
 give: as Ding et al. model it, the pressure-sinkage exponent grows with slip,
 ``n(s) = n + n_slip s``, so the same load is carried deeper, where more of the normal
 stress pushes against the travel. Compiled with numba, one wheel per call: cheap
-enough to run for six wheels at every physics step.
+too slow (about 0.3 ms a call) for six wheels at every physics step, so
+:func:`build_table` tabulates the contact integrals once per soil over the entry angle,
+the slip and the slip angle, and :func:`table_forces` solves the load balance in that
+table (a few microseconds a wheel).
 """
 
 from __future__ import annotations
@@ -66,11 +69,12 @@ def _sigma(theta: float, theta1: float, theta_m: float, kr: float, n: float) -> 
 @njit(cache=True)
 def _integrals(theta1: float, slip: float, tan_beta: float, radius: float, width: float,
                n: float, k: float, c: float, tan_phi: float, kx: float, ky: float,
-               c1: float, c2: float) -> tuple[float, float, float, float]:
-    """(F_z, F_x, F_y, T) of the contact from ``theta1`` to 0 (module equations)."""
+               c1: float, c2: float) -> tuple[float, float, float, float, float]:
+    """(F_z, F_x, F_y, T, R) of the contact from ``theta1`` to 0 (module equations; ``R``
+    the motion resistance of the normal stress, ``r b int(sigma sin theta)``)."""
     theta_m = min(max((c1 + c2 * slip) * theta1, 1e-9 * theta1), theta1)
     kr = k * radius ** n
-    fz = fx = fy = tq = 0.0
+    fz = fx = fy = tq = rs = 0.0
     for lo, hi in ((0.0, theta_m), (theta_m, theta1)):
         h = (hi - lo) / PANELS
         if h <= 0.0:
@@ -95,8 +99,9 @@ def _integrals(theta1: float, slip: float, tan_beta: float, radius: float, width
             fx += wh * (tx * ct - sig * st)
             fy -= wh * ty
             tq += wh * tx
+            rs += wh * sig * st
     rb = radius * width
-    return rb * fz, rb * fx, rb * fy, radius * rb * tq
+    return rb * fz, rb * fx, rb * fy, radius * rb * tq, rb * rs
 
 
 @njit(cache=True)
@@ -131,23 +136,99 @@ def wheel_forces(load_n: float, slip: float, slip_angle_rad: float, radius: floa
                 lo = mid
             else:
                 hi = mid
-    _, fx, fy, tq = _integrals(lo, slip, tan_beta, radius, width, n, k, c, tan_phi, kx, ky,
+    _, fx, fy, tq, _ = _integrals(lo, slip, tan_beta, radius, width, n, k, c, tan_phi, kx, ky,
                                c1, c2)
     return radius * (1.0 - math.cos(lo)), fx, fy, tq
 
 
-def wheel_forces_array(load_n: np.ndarray, slip: np.ndarray, slip_angle_rad: np.ndarray,
-                       radius: float, width: float, soil: dict[str, np.ndarray],
-                       max_sinkage_m: float) -> np.ndarray:
-    """:func:`wheel_forces` of each wheel: (n_wheels, 4) sinkage, drawbar pull, lateral
-    force, torque; ``soil`` holds per-wheel arrays ``n``, ``n_slip``, ``k``, ``c``,
-    ``tan_phi``, ``kx``, ``ky``, ``c1``, ``c2``."""
-    out = np.empty((len(load_n), 4))
-    for i in range(len(load_n)):
-        out[i] = wheel_forces(float(load_n[i]), float(slip[i]), float(slip_angle_rad[i]),
-                              radius, width, float(soil["n"][i]), float(soil["n_slip"][i]),
-                              float(soil["k"][i]), float(soil["c"][i]),
-                              float(soil["tan_phi"][i]), float(soil["kx"][i]),
-                              float(soil["ky"][i]), float(soil["c1"][i]), float(soil["c2"][i]),
-                              max_sinkage_m)
+#: Table axes: entry angles (rad, denser near 0, where light loads sit), slips (denser
+#: near 0, where the pull rises fastest) and slip angles (rad).
+TABLE_ENTRY_POINTS = 48
+TABLE_SLIPS = np.sign(np.linspace(-1.0, 1.0, 41)) * np.abs(np.linspace(-1.0, 1.0, 41)) ** 1.5
+TABLE_SLIP_ANGLES = 1.4 * np.linspace(0.0, 1.0, 17) ** 1.5
+
+
+def table_entry_angles(radius: float, max_sinkage_m: float) -> np.ndarray:
+    """The table's entry angles (rad): 0 to the angle of the sinkage cap, quadratic."""
+    top = math.acos(max(-1.0, 1.0 - max_sinkage_m / radius))
+    return top * np.linspace(0.0, 1.0, TABLE_ENTRY_POINTS) ** 2
+
+
+@njit(cache=True)
+def _fill_table(theta1: np.ndarray, slips: np.ndarray, angles: np.ndarray, radius: float,
+                width: float, n: float, n_slip: float, k: float, c: float, tan_phi: float,
+                kx: float, ky: float, c1: float, c2: float) -> np.ndarray:
+    out = np.zeros((len(theta1), len(slips), len(angles), 5))
+    for i in range(1, len(theta1)):
+        for j in range(len(slips)):
+            nj = n + n_slip * max(slips[j], 0.0)
+            for a in range(len(angles)):
+                out[i, j, a] = _integrals(theta1[i], slips[j], math.tan(angles[a]), radius,
+                                          width, nj, k, c, tan_phi, kx, ky, c1, c2)
     return out
+
+
+def build_table(radius: float, width: float, n: float, n_slip: float, k: float, c: float,
+                tan_phi: float, kx: float, ky: float, c1: float, c2: float,
+                max_sinkage_m: float) -> np.ndarray:
+    """(F_z, F_x, F_y, T, R) of one soil at every (entry angle, slip, slip angle) of the
+    table axes: float64 (TABLE_ENTRY_POINTS, len(TABLE_SLIPS), len(TABLE_SLIP_ANGLES), 5);
+    ``R`` the normal stress's motion resistance (``F_x`` is the thrust less ``R``);
+    arguments as :func:`wheel_forces`."""
+    return _fill_table(table_entry_angles(radius, max_sinkage_m), TABLE_SLIPS,
+                       TABLE_SLIP_ANGLES, radius, width, n, n_slip, k, c, tan_phi, kx, ky,
+                       c1, c2)
+
+
+@njit(cache=True, inline="always")
+def _locate(axis: np.ndarray, x: float) -> tuple[int, float]:
+    """Index ``i`` and weight ``t`` with ``x = (1 - t) axis[i] + t axis[i + 1]``, clamped."""
+    if x <= axis[0]:
+        return 0, 0.0
+    last = len(axis) - 1
+    if x >= axis[last]:
+        return last - 1, 1.0
+    lo, hi = 0, last
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if axis[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo, (x - axis[lo]) / (axis[lo + 1] - axis[lo])
+
+
+@njit(cache=True)
+def table_forces(table: np.ndarray, theta1: np.ndarray, slips: np.ndarray,
+                 angles: np.ndarray, radius: float, load_n: float, slip: float,
+                 slip_angle_rad: float) -> tuple[float, float, float, float, float]:
+    """:func:`wheel_forces` from a :func:`build_table` table: (sinkage m, drawbar pull N,
+    lateral force N, resisting torque N m, motion resistance N). Bilinear in slip and
+    slip angle, linear in the entry angle between the two table rows whose load
+    brackets ``load_n``; a load beyond the cap's row bottoms the wheel out at the cap
+    (forces of that row)."""
+    if load_n <= 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    js, ts = _locate(slips, slip)
+    ja, ta = _locate(angles, abs(slip_angle_rad))
+    w00, w01 = (1.0 - ts) * (1.0 - ta), (1.0 - ts) * ta
+    w10, w11 = ts * (1.0 - ta), ts * ta
+    prev = np.zeros(5)
+    row = np.zeros(5)
+    f = 1.0
+    i = 0
+    for i in range(1, len(theta1)):
+        for q in range(5):
+            row[q] = (w00 * table[i, js, ja, q] + w01 * table[i, js, ja + 1, q]
+                      + w10 * table[i, js + 1, ja, q] + w11 * table[i, js + 1, ja + 1, q])
+        if row[0] >= load_n:
+            f = (load_n - prev[0]) / max(row[0] - prev[0], 1e-12)
+            break
+        prev[:] = row
+    th = theta1[i - 1] + f * (theta1[i] - theta1[i - 1])
+    fx = prev[1] + f * (row[1] - prev[1])
+    fy = prev[2] + f * (row[2] - prev[2])
+    tq = prev[3] + f * (row[3] - prev[3])
+    rs = prev[4] + f * (row[4] - prev[4])
+    side = 1.0 if slip_angle_rad >= 0.0 else -1.0  # F_y is odd in the slip angle
+    return radius * (1.0 - math.cos(th)), fx, side * fy, tq, rs

@@ -16,7 +16,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
     os.environ.setdefault(_var, "1")  # one core
 
 import numpy as np  # noqa: E402
-from benchmd import machine_line, write_section  # noqa: E402
+from benchmd import machine_line, speed_probe_ms, write_section  # noqa: E402
 
 from marstta.assets import terrain_preset  # noqa: E402
 from marstta.envs import MarsTTAEnv, Terrain  # noqa: E402
@@ -72,6 +72,7 @@ def main() -> None:
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()
     machine = machine_line()
+    probe = speed_probe_ms()
     terrain = Terrain.load(terrain_preset("medium"))
     r = bench_steps(terrain, args.steps)
     stereo = bench_navcam(terrain)
@@ -95,7 +96,8 @@ def main() -> None:
         "",
         *rows,
         "",
-        f"Machine: {machine}.",
+        f"Machine: {machine}; machine-speed probe (`benchmd.speed_probe_ms`, lower is "
+        f"faster) {probe:.0f} ms.",
     ])
     print(md)
     if not args.no_write:

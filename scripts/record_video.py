@@ -18,6 +18,7 @@ from scipy.ndimage import gaussian_filter
 
 from marstta.core.classes import TerrainClass
 from marstta.envs import MarsTTAEnv, Terrain, generate_terrain
+from marstta.envs.soils import SAND_KINDS_KEY
 from marstta.viz.video import write_video
 
 #: Scenario: terrain side (m), sand patch centre and radius (m), start and goal.
@@ -44,7 +45,9 @@ def sand_scene(seed: int) -> Terrain:
     height = (1 - weight) * base.height + weight * level  # drift fills the ground level
     route = (np.abs(yy - START[1]) < 1.2) & (xx < SAND_CENTRE[0])
     labels[route & ~inside] = TerrainClass.SOIL  # a clear soil approach
-    return Terrain(height=height, labels=labels, resolution=base.resolution, seed=seed)
+    # every sand patch of this scene is drift sand, so the stamped one traps
+    return Terrain(height=height, labels=labels, resolution=base.resolution, seed=seed,
+                   metadata={SAND_KINDS_KEY: "drift"})
 
 
 def main() -> None:

@@ -42,6 +42,7 @@ from marstta.bench.results import (
 from marstta.bench.runner import load_results
 from marstta.bench.stats import aggregate
 from marstta.envs import Terrain
+from marstta.envs.soils import MARS_SOIL, SAND_KIND_WEIGHTS, SAND_KINDS
 from marstta.rl.agent import SHIPPED_POLICY
 from marstta.rl.policy_io import load_policy
 from marstta.tta import TerrainClass, TTAParams, gep_cost, terrain_features
@@ -96,6 +97,23 @@ def rl_note(truth: list[dict]) -> str:
             f"{rate_text(straight, 'success')} and {rate_text(straight, 'entrapped')}.")
 
 
+def soil_note() -> str:
+    """Which wheel-soil model the numbers rest on, from the soil table itself."""
+    kinds = "; ".join(f"{k}, {100 * w:.0f} % of patches "
+                      f"({SAND_KINDS[k].sources['pressure-sinkage']})"
+                      for k, w in SAND_KIND_WEIGHTS.items())
+    return (f"Soil model: the Wong-Reece rigid wheel (`envs/wheel_stress.py`) applied to "
+            f"each wheel at every physics step from its measured slip, slip angle and load "
+            f"(`envs/terramechanics.py`, issue 19): sinkage, thrust, motion resistance, "
+            f"lateral force and torque; entrapment is the rover not moving while its wheels "
+            f"spin. Soil is {MARS_SOIL.name} ({MARS_SOIL.sources['pressure-sinkage']}; "
+            f"friction {MARS_SOIL.friction_deg:g} deg), wheel tracks the same compacted; "
+            f"bedrock, rocks and ridges are rigid. Each "
+            f"sand patch draws its kind from the terrain seed: {kinds}. The model's "
+            f"validation (single wheel, slopes, sand strips) is `docs/benchmarks.md`, "
+            f"section soil.")
+
+
 def section(title: str, *body: str) -> list[str]:
     """A Markdown section of the non-empty ``body`` parts."""
     return [f"## {title}", "", *[b for part in body if part for b in (part, "")]]
@@ -125,6 +143,8 @@ def main() -> None:
         "",
         f"Machine: {machine_line()}. Regenerate with the commands at the top of "
         "`scripts/results_report.py`.",
+        "",
+        soil_note(),
         "",
         *section("Targets", targets_table(navcam, truth),
                  "An episode's wall time is measured in its benchmark worker, beside the "

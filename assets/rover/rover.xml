@@ -12,8 +12,9 @@
   The rover's own numbers in Python live in marstta.envs.rover, which checks them
   against this file.
 
-  Sinkage in sand is realised by shrinking the collision sphere at run time (see
-  marstta.envs.terramechanics); the touch sites measure each wheel's normal load.
+  On soft ground marstta.envs.terramechanics applies each wheel's soil forces and
+  shrinks its collision sphere by the sinkage; the touch sites measure each wheel's
+  normal load and the hub sites' velocimeters its ground speed.
 -->
 <mujoco model="marstta_rover">
   <compiler angle="radian" autolimits="true"/>
@@ -32,8 +33,11 @@
     <default class="wheel_visual">
       <geom type="cylinder" size="0.13 0.08" euler="1.5707963 0 0" mass="0" rgba="0.35 0.35 0.38 1"/>
     </default>
+    <!-- armature: the drive train's inertia reflected through its gear (rotor inertia
+         times ratio squared, of order 1 kg m^2 for a MER-like gear of ~1500:1, an
+         estimate), which also keeps the wheel servo stable at its torque limit -->
     <default class="spin">
-      <joint type="hinge" axis="0 1 0" damping="0.05"/>
+      <joint type="hinge" axis="0 1 0" damping="0.05" armature="0.5"/>
     </default>
     <default class="steer">
       <joint type="hinge" axis="0 0 1" range="-0.6 0.6" damping="5"/>

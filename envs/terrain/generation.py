@@ -53,6 +53,7 @@ from marstta.core.classes import TerrainClass
 from marstta.core.validation import non_negative, odd_window, positive, unit_interval
 from marstta.tta.params import PAPER_RESOLUTION_M, TTAParams
 
+from ..soils import sand_summary
 from .terrain import Terrain, class_fractions
 
 #: Largest grid generate_terrain builds (cells), a guard against accidental huge maps.
@@ -635,7 +636,9 @@ def generate_terrain(seed: int, size_m: float = 40.0, resolution: float = 0.02,
     sand_field); keyword ``overrides`` replace any :class:`TerrainParams` field. The
     terrain's metadata holds the achieved ``class_fractions``, the
     ``requested_fractions`` (sand and bedrock as asked, rock from the Golombek-Rapp
-    model) and the feature records (rocks ``[x, y, D, H]``, craters ``[x, y, D]``, ...).
+    model), the feature records (rocks ``[x, y, D, H]``, craters ``[x, y, D]``, ...) and
+    ``sand_kinds``: the patches and cell share of each sand kind the patches draw
+    (:func:`marstta.envs.soils.sand_patches`).
     """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
@@ -692,6 +695,8 @@ def generate_terrain(seed: int, size_m: float = 40.0, resolution: float = 0.02,
         "ridges": ridge_rec,
         "traces": trace_rec,
         "holes": hole_rec,
+        # the soil kind each sand patch draws (marstta.envs.soils), from the same seed
+        "sand_kinds": sand_summary(labels, seed),
     }
     return Terrain(height=height.astype(np.float32), labels=labels, resolution=res,
                    seed=int(seed), params=params, metadata=metadata)

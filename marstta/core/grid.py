@@ -20,6 +20,8 @@ from .validation import finite, positive
 #: Layer names used across the project.
 ELEVATION = "elevation"
 LABEL = "label"
+#: wheel-model ground id per cell (:data:`marstta.envs.soils.GROUNDS`), uint8
+GROUND = "ground"
 COUNT = "count"
 SLOPE = "slope_deg"
 ROUGHNESS = "roughness_m"
@@ -27,7 +29,7 @@ STEP = "step_m"
 COST = "cost"
 
 #: dtype of the layers that are not float32.
-LAYER_DTYPES: dict[str, type] = {LABEL: np.uint8}
+LAYER_DTYPES: dict[str, type] = {LABEL: np.uint8, GROUND: np.uint8}
 
 
 def odd_cells(length_m: float, resolution: float) -> int:

@@ -8,6 +8,7 @@ import pytest
 
 from marstta.bench.episode import rollout
 from marstta.core.classes import TerrainClass
+from marstta.envs.soils import SAND_KINDS_KEY
 from marstta.envs.terrain import Terrain
 from marstta.nav.agents import available_agents, make_agent, register_agent
 
@@ -15,13 +16,15 @@ RES = 0.05
 
 
 def sand_patch_terrain() -> Terrain:
-    """36 x 24 m of flat soil with a 5 x 8 m sand patch across the straight line y = 12."""
+    """36 x 24 m of flat soil with a 5 x 8 m patch of drift sand across the straight line
+    y = 12."""
     ny, nx = int(24 / RES), int(36 / RES)
     labels = np.full((ny, nx), TerrainClass.SOIL, np.uint8)
     x = (np.arange(nx) + 0.5) * RES
     y = (np.arange(ny) + 0.5) * RES
     labels[np.ix_((y > 8.0) & (y < 16.0), (x > 14.0) & (x < 19.0))] = TerrainClass.SAND
-    return Terrain(height=np.zeros((ny, nx)), labels=labels, resolution=RES)
+    return Terrain(height=np.zeros((ny, nx)), labels=labels, resolution=RES,
+                   metadata={SAND_KINDS_KEY: "drift"})
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +49,7 @@ def test_gep_goes_around_the_sand(sand_runs):
     assert r["outcome"] == "success", r
     assert not on_sand(r["trajectory"]).any()
     assert r["path_length_m"] > r["straight_line_m"] + 1.0  # the detour
-    assert r["max_sinkage_m"] < 0.01
+    assert r["max_sinkage_m"] < 0.02  # Mars soil: about 1 cm; the drift sand: 3 cm and more
 
 
 def test_geometry_only_drives_into_the_sand_and_sticks(sand_runs):

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from test_env_terrains import boulder, flat, plane, twisted_slope
 
+from marstta.core.classes import TerrainClass
 from marstta.envs.mars_env import MarsTTAEnv
 
 
@@ -30,17 +31,30 @@ def drive(env, terrain, start, goal, action, steps):
     return np.array(xy), infos, term, trunc
 
 
-def test_straight_drive_on_flat_soil_at_commanded_speed(env):
-    xy, infos, term, _ = drive(env, flat(), (2.0, 6.0, 0.0), (11.0, 6.0), (1.0, 0.0), 30)
+def test_straight_drive_on_bedrock_at_commanded_speed(env):
+    xy, infos, term, _ = drive(env, flat(ground_class=TerrainClass.BEDROCK), (2.0, 6.0, 0.0),
+                               (11.0, 6.0), (1.0, 0.0), 30)
     dt = env.config.control_dt_s
     speed = np.hypot(*(xy[-1] - xy[5])) / ((len(xy) - 1 - 5) * dt)
-    assert speed == pytest.approx(env.rover.max_speed_mps, rel=0.10)
+    assert speed == pytest.approx(env.rover.max_speed_mps, rel=0.05)
     assert abs(xy[-1, 1] - 6.0) < 0.05  # straight
-    assert infos[-1]["slip"] < 0.1 and infos[-1]["collisions"] == 0
+    assert infos[-1]["slip"] < 0.05 and infos[-1]["collisions"] == 0
+
+
+def test_on_soil_the_rover_is_as_slow_as_its_measured_slip(env):
+    """Ground speed = spin rate x radius x (1 - slip), with the slip the soil demands."""
+    xy, infos, _, _ = drive(env, flat(), (2.0, 6.0, 0.0), (11.0, 6.0), (1.0, 0.0), 30)
+    dt = env.config.control_dt_s
+    speed = np.hypot(*(xy[-1] - xy[10])) / ((len(xy) - 1 - 10) * dt)
+    slip = np.mean([i["slip"] for i in infos[10:]])
+    spin = np.mean([i["spin_ratio"] for i in infos[10:]])
+    assert 0.05 < slip < 0.25
+    assert speed == pytest.approx(env.rover.max_speed_mps * spin * (1.0 - slip), rel=0.05)
 
 
 def test_full_lock_circle_has_the_minimum_turning_radius(env):
-    xy, _, _, _ = drive(env, flat(16.0), (8.0, 3.0, 0.0), (1.0, 1.0), (1.0, 1.0), 120)
+    xy, _, _, _ = drive(env, flat(16.0, ground_class=TerrainClass.BEDROCK), (8.0, 3.0, 0.0),
+                        (1.0, 1.0), (1.0, 1.0), 120)
     a = np.column_stack([2 * xy[:, 0], 2 * xy[:, 1], np.ones(len(xy))])
     cx, cy, c = np.linalg.lstsq(a, (xy ** 2).sum(axis=1), rcond=None)[0]
     radius = math.sqrt(c + cx ** 2 + cy ** 2)
@@ -56,20 +70,6 @@ def test_side_slope_beyond_roll_limit_rolls_over_and_terminates(env):
     _, infos, _, _ = drive(env, twisted_slope(12.0), (1.5, 6.0, 0.0), (11.0, 6.0),
                            (1.0, 0.0), 60)
     assert not any(i["rolled_over"] for i in infos)
-
-
-def test_sand_strip_entraps_while_a_soil_strip_does_not(env):
-    kw = dict(start=(2.0, 6.0, 0.0), goal=(11.0, 6.0), action=(1.0, 0.0), steps=200)
-    xy_sand, sand, term_sand, _ = drive(env, flat(strip=(4.0, 9.0)), **kw)
-    xy_soil, soil, _, _ = drive(env, flat(strip=(4.0, 9.0), strip_class=0), **kw)
-    assert term_sand and sand[-1]["entrapped"] and not sand[-1]["is_success"]
-    assert 4.0 < xy_sand[-1, 0] < 9.0  # stuck inside the strip
-    assert soil[-1]["is_success"] and not any(i["entrapped"] for i in soil)
-    sink_sand = max(i["sinkage"] for i in sand)
-    sink_soil = max(i["sinkage"] for i in soil)
-    assert sink_sand > 0.02 and sink_sand > 10 * sink_soil  # centimetres against a millimetre
-    assert max(i["slip"] for i in sand) > 0.9  # wheels spin in place
-    assert max(i["slip"] for i in soil[5:]) < 0.1  # after the start-up transient
 
 
 def test_boulder_in_the_way_is_a_collision(env):
@@ -95,7 +95,9 @@ def test_local_map_patch_is_egocentric(env):
 
 
 def test_leaving_sand_lifts_the_wheels_back(env):
-    _, infos, _, _ = drive(env, flat(strip=(3.0, 3.6)), (2.0, 6.0, 0.0), (11.0, 6.0),
-                           (1.0, 0.0), 60)
+    _, infos, _, _ = drive(env, flat(strip=(3.0, 4.0), sand_kind="loose"), (2.0, 6.0, 0.0),
+                           (11.0, 6.0), (1.0, 0.0), 60)
     peak = max(i["sinkage"] for i in infos)
-    assert peak > 0.003 and infos[-1]["sinkage"] < 0.3 * peak
+    _, soil, _, _ = drive(env, flat(), (2.0, 6.0, 0.0), (11.0, 6.0), (1.0, 0.0), 60)
+    assert peak > 2 * soil[-1]["sinkage"]
+    assert infos[-1]["sinkage"] == pytest.approx(soil[-1]["sinkage"], abs=0.003)

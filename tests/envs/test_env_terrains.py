@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from marstta.core.classes import TerrainClass
+from marstta.envs.soils import SAND_KINDS_KEY
 from marstta.envs.terrain import Terrain
 
 RES = 0.05
@@ -19,13 +20,16 @@ def grid(size_m: float = 12.0, res: float = RES) -> tuple[np.ndarray, np.ndarray
 
 
 def flat(size_m: float = 12.0, strip: tuple[float, float] | None = None,
-         strip_class: int = TerrainClass.SAND) -> Terrain:
-    """Flat soil; ``strip`` (x0, x1) metres across the whole width gets ``strip_class``."""
+         strip_class: int = TerrainClass.SAND, sand_kind: str = "drift",
+         ground_class: int = TerrainClass.SOIL, slope_deg: float = 0.0) -> Terrain:
+    """Flat ``ground_class`` (tilted up along +x by ``slope_deg``); ``strip`` (x0, x1)
+    metres across the whole width gets ``strip_class``, sand of ``sand_kind``."""
     x, _ = grid(size_m)
-    labels = np.full(x.shape, TerrainClass.SOIL, np.uint8)
+    labels = np.full(x.shape, ground_class, np.uint8)
     if strip is not None:
         labels[(x >= strip[0]) & (x < strip[1])] = strip_class
-    return Terrain(height=np.zeros(x.shape), labels=labels, resolution=RES)
+    return Terrain(height=x * np.tan(np.radians(slope_deg)), labels=labels, resolution=RES,
+                   metadata={SAND_KINDS_KEY: sand_kind})
 
 
 def twisted_slope(max_slope_deg: float, size_m: float = 12.0) -> Terrain:

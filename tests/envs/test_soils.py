@@ -8,7 +8,21 @@ import math
 import numpy as np
 import pytest
 
-from marstta.envs.soils import GROUPS, MARS_SOIL, SAND_KINDS, Soil
+from marstta.core.classes import TerrainClass
+from marstta.envs.soils import (
+    GROUNDS,
+    GROUPS,
+    MARS_SOIL,
+    ROCK,
+    SAND_GROUND_ID,
+    SAND_KIND_WEIGHTS,
+    SAND_KINDS,
+    Soil,
+    ground_map,
+    sand_patches,
+    sand_summary,
+)
+from marstta.envs.terrain import generate_terrain
 from marstta.envs.wheel_stress import wheel_forces
 
 R, B, LOAD = 0.13, 0.16, 113.5
@@ -45,7 +59,7 @@ def test_the_climbable_grade_orders_the_soils():
     """The best pull over slip bounds the grade a wheel can climb (tan alpha)."""
     best = {name: max(pull_coefficient(s, x) for x in np.linspace(0, 0.9, 19))
             for name, s in {**SAND_KINDS, "Mars soil": MARS_SOIL}.items()}
-    assert best["firm"] > best["Mars soil"] > best["loose"] > 0.0 > best["drift"]
+    assert best["Mars soil"] > best["firm"] > best["loose"] > 0.0 > best["drift"]
     assert math.degrees(math.atan(best["loose"])) < 10.0  # sand on a slope traps
 
 
@@ -53,3 +67,48 @@ def test_a_soil_without_sources_is_refused():
     with pytest.raises(ValueError, match="sources"):
         Soil("x", n=1, kc=0, k_phi=1e6, cohesion_pa=0, friction_deg=30,
              shear_modulus_m=0.01, c1=0.4, c2=0.3, n_slip=0, sources={})
+
+
+def _two_patches() -> np.ndarray:
+    labels = np.zeros((20, 30), np.uint8)
+    labels[2:8, 2:10] = TerrainClass.SAND
+    labels[12:18, 15:28] = TerrainClass.SAND
+    labels[0, 29] = TerrainClass.BEDROCK
+    return labels
+
+
+def test_each_sand_patch_draws_one_kind_from_the_seed():
+    labels = _two_patches()
+    patch, kinds = sand_patches(labels, seed=7)
+    assert patch.max() == 2 and len(kinds) == 2 and set(kinds) <= set(SAND_KINDS)
+    ground = ground_map(labels, seed=7)
+    for i, kind in enumerate(kinds, start=1):
+        assert np.all(ground[patch == i] == SAND_GROUND_ID[kind])
+    assert ground[0, 0] == GROUNDS.index(MARS_SOIL) and GROUNDS[ground[0, 29]] is ROCK
+    np.testing.assert_array_equal(ground, ground_map(labels, seed=7))  # reproducible
+    # over many seeds every kind is drawn, in about its share
+    drawn = [k for s in range(300) for k in sand_patches(labels, seed=s)[1]]
+    for kind, weight in SAND_KIND_WEIGHTS.items():
+        assert drawn.count(kind) / len(drawn) == pytest.approx(weight, abs=0.07)
+
+
+def test_sand_kinds_can_be_set_and_bad_ones_are_refused():
+    labels = _two_patches()
+    assert sand_patches(labels, 0, "drift")[1] == ["drift", "drift"]
+    assert sand_patches(labels, 0, ["firm", "loose"])[1] == ["firm", "loose"]
+    with pytest.raises(ValueError, match="sand kinds"):
+        sand_patches(labels, 0, ["firm"])
+    with pytest.raises(ValueError, match="sand kinds"):
+        sand_patches(labels, 0, "quicksand")
+    summary = sand_summary(labels, 0, ["firm", "loose"])
+    assert summary["firm"] == {"patches": 1, "fraction": 48 / 600}
+    assert summary["drift"]["patches"] == 0
+
+
+def test_generated_terrains_record_their_sand_kinds():
+    t = generate_terrain(3, 16.0, 0.05, "sand_field")
+    kinds = t.metadata["sand_kinds"]
+    assert set(kinds) == set(SAND_KINDS)
+    share = sum(k["fraction"] for k in kinds.values())
+    assert share == pytest.approx(t.class_fractions()["sand"])
+    assert kinds == sand_summary(t.labels, t.seed)

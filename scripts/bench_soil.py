@@ -1,0 +1,193 @@
+"""Validate the wheel-soil model (issue 19): single-wheel curves, slip against slope and
+the climbable slope in MuJoCo against the model's quasi-static balance, flat sand strips,
+and the published rover observations they can be held against.
+
+    .venv/bin/python scripts/bench_soil.py [--no-write]
+
+Writes the "soil" section of docs/benchmarks.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import time
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # one core
+
+from benchmd import machine_line, write_section  # noqa: E402
+
+from marstta.envs.mars_env import MarsTTAEnv  # noqa: E402
+from marstta.envs.rover import MARS_GRAVITY  # noqa: E402
+from marstta.envs.soil_trials import (  # noqa: E402
+    Trial,
+    climb_limit_deg,
+    climbable_slope_deg,
+    drive_straight,
+    pull_ratio,
+    rolling_wheel,
+    steady_slip,
+    trial_terrain,
+)
+from marstta.envs.soils import MARS_SOIL, SAND_KINDS  # noqa: E402
+
+#: Soils of the validation, by trial ground name.
+SOILS = {"soil": MARS_SOIL, **SAND_KINDS}
+SLIPS = (0.0, 0.1, 0.2, 0.4, 0.6, 0.8)
+#: Slopes of the slip table (degrees), per ground; a ground's runs stop at its first stall.
+SLOPES = {"soil": (0.0, 5.0, 10.0, 15.0), "firm": (0.0, 5.0, 10.0, 15.0),
+          "loose": (0.0, 5.0, 10.0), "drift": (0.0, 5.0), "bedrock": (0.0, 10.0, 20.0, 25.0)}
+STRIPS = (2.0, 4.0, 8.0)
+
+
+def fmt(x: float, digits: int = 2) -> str:
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{digits}f}"
+
+
+def single_wheel(env: MarsTTAEnv, load: float) -> list[str]:
+    w = env._wheel
+    rows = ["| soil | quantity | " + " | ".join(f"s = {s:g}" for s in SLIPS) + " |",
+            "|---|---|" + "---|" * len(SLIPS)]
+    for soil in SOILS.values():
+        pull = [pull_ratio(soil, w, load, s) for s in SLIPS]
+        sink = [1e3 * rolling_wheel(soil, w, load, s)[0] for s in SLIPS]
+        rows.append(f"| {soil.name} | DP/W | " + " | ".join(f"{p:+.3f}" for p in pull) + " |")
+        rows.append("| | sinkage (mm) | " + " | ".join(f"{z:.1f}" for z in sink) + " |")
+    return rows
+
+
+def slopes(env: MarsTTAEnv, load: float
+           ) -> tuple[list[str], dict[str, tuple[float, float]], dict[tuple[str, float], Trial]]:
+    rows = ["| ground | slope (deg) | slip, MuJoCo | slip, model | speed (m/s) | sinkage (mm) "
+            "| drive torque (N m) | outcome |", "|---|---|---|---|---|---|---|---|"]
+    limits, trials = {}, {}
+    for name, angles in SLOPES.items():
+        soil = SOILS.get(name)
+        for slope in angles:
+            t = trials[name, slope] = drive_straight(env, trial_terrain(name, slope))
+            model = steady_slip(soil, env._wheel, load, slope) if soil else float("nan")
+            rows.append(f"| {name} | {slope:g} | {fmt(t.slip)} | {fmt(model)} | "
+                        f"{fmt(t.speed_mps, 3)} | {fmt(1e3 * t.max_sinkage_m, 1)} | "
+                        f"{fmt(t.drive_torque_nm, 1)} | {t.outcome} |")
+            if not t.climbs:
+                break
+        if soil is not None:
+            predicted = climbable_slope_deg(soil, env._wheel, load)
+            lo = max(predicted - 8.0, 0.0)
+            if not drive_straight(env, trial_terrain(name, lo)).climbs:
+                limits[name] = (predicted, 0.0)  # it does not even move on the flat
+                continue
+            limits[name] = (predicted, climb_limit_deg(env, name, lo, predicted + 8.0))
+    return rows, limits, trials
+
+
+def strips(env: MarsTTAEnv) -> list[str]:
+    rows = ["| sand | strip (m) | outcome | slip, second half of the run | largest sinkage "
+            "(mm) | advance (m) |", "|---|---|---|---|---|---|"]
+    for kind in SAND_KINDS:
+        for width in STRIPS:
+            strip = (7.0, 7.0 + width)
+            t = drive_straight(env, trial_terrain(kind, strip=strip), 90.0,
+                               goal_x=strip[1] + 3.0)
+            rows.append(f"| {kind} | {width:g} | {t.outcome} | {fmt(t.slip)} | "
+                        f"{fmt(1e3 * t.max_sinkage_m, 1)} | {fmt(t.advance_m, 1)} |")
+    return rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--no-write", action="store_true")
+    args = parser.parse_args()
+    machine = machine_line()
+    t0 = time.perf_counter()
+    env = MarsTTAEnv(terrain_size_m=30.0)
+    env.reset(seed=0, options={"terrain": trial_terrain("soil"), "start": (4.0, 15.0, 0.0),
+                               "goal": (20.0, 15.0)})
+    load = env._static_load
+    wheel_rows = single_wheel(env, load)
+    slope_rows, limits, trials = slopes(env, load)
+    strip_rows = strips(env)
+    mass = load * 6 / MARS_GRAVITY
+    grade10 = mass * MARS_GRAVITY * math.sin(math.radians(10.0)) / 6 * env.rover.wheel_radius_m
+    limit_rows = ["| ground | predicted (deg) | measured in MuJoCo (deg) | difference |",
+                  "|---|---|---|---|"]
+    for name, (pred, meas) in limits.items():
+        limit_rows.append(f"| {name} | {pred:.1f} | {meas:.1f} | {meas - pred:+.1f} |")
+    soil15, rock25, drift0 = trials["soil", 15.0], trials["bedrock", 25.0], trials["drift", 0.0]
+    md = "\n".join([
+        "## Wheel-soil model (issue 19)",
+        "",
+        "`.venv/bin/python scripts/bench_soil.py`: the Wong-Reece wheel "
+        "(`envs/wheel_stress.py`) with the soils of `envs/soils.py`, coupled to MuJoCo "
+        "per physics step (`envs/terramechanics.py`); the trials are "
+        "`envs/soil_trials.py`. The rover: "
+        f"{mass:.0f} kg at Mars gravity, {load:.1f} N per wheel, wheels "
+        f"r {env.rover.wheel_radius_m} m, b {env.rover.wheel_width_m} m.",
+        "",
+        "### Single wheel at the static load: drawbar pull over load and sinkage",
+        "",
+        "No source with numbers for these soil sets under this wheel was found (Ding et "
+        "al. 2011's digitised smooth-wheel curve is for another wheel, 80 N, on a soil "
+        "whose Bekker set is not available), so the model is checked against an "
+        "independent direct integration of the stress distribution (scipy quad and brentq, "
+        "`tests/envs/test_wheel_stress.py`: sinkage within 1 %, pull within 0.5 % of W), "
+        "and the table the simulation uses against the direct model "
+        "(`tests/envs/test_soil_physics.py`: within 1 % of W).",
+        "",
+        *wheel_rows,
+        "",
+        "### Straight up uniform slopes at full throttle (30 s, MuJoCo), against the "
+        "model's steady slip",
+        "",
+        "Slip and speed: means over the second half of the run. Model slip: the smallest "
+        "slip whose pull carries the grade at the static load (nan: none does).",
+        "",
+        *slope_rows,
+        "",
+        "### Steepest slope climbed (at least 0.02 m/s over the second half of 30 s), "
+        "against the quasi-static balance max_s DP(s, N)/N = tan(slope)",
+        "",
+        *limit_rows,
+        "",
+        "Target: within 2 deg. Drive torque check: the grade of 10 deg needs "
+        f"{grade10:.1f} N m per wheel (m g sin(10 deg) r / 6), the soil's resisting torque "
+        "adds the rest of the column above; the drives' limit is 40 N m.",
+        "",
+        "### Flat sand strips across the path (start 3 m before, goal 3 m after)",
+        "",
+        *strip_rows,
+        "",
+        "### Against published rover observations",
+        "",
+        "| observation | source | the model here |",
+        "|---|---|---|",
+        "| MSL test rover climbs soft dune sand up to about 15 deg | NASA Tech Briefs, "
+        "\"Martian Dune Buggy\" (Dumont Dunes, 2012) | firm sand: "
+        f"{fmt(limits.get('firm', (0, float('nan')))[1], 1)} deg; loose sand: "
+        f"{fmt(limits.get('loose', (0, float('nan')))[1], 1)} deg |",
+        "| Opportunity, Endurance crater: up to 50 % slip on steep slopes | JPL PIA06835 "
+        f"caption (2004) | Mars soil at 15 deg: slip {fmt(soil15.slip)} ({soil15.outcome}) |",
+        "| Spirit and Opportunity drove slopes up to 31 deg, slips up to 125 % detected | "
+        "Maimone, Cheng and Matthies 2007, J. Field Robotics | bedrock at 25 deg: slip "
+        f"{fmt(rock25.slip)} ({rock25.outcome}); the env ends an episode beyond "
+        f"{env.config.pitch_limit_deg:g} deg of pitch |",
+        "| Opportunity in the Purgatory ripple (2005): dug in to the hubs, wheels spinning "
+        "for weeks | SpaceRef 2006 | drift sand on the flat: "
+        f"{drift0.outcome}, slip {fmt(drift0.slip)}, wheels at {fmt(drift0.spin_ratio)} of "
+        f"the commanded spin, sinkage {fmt(1e3 * drift0.max_sinkage_m, 0)} mm |",
+        "",
+        "No tabulated slip-against-slope curve (Lindemann and Voorhees 2005, Heverly et al. "
+        "2013) was reachable, so slip against slope is compared with the model's own "
+        "steady slip only.",
+        "",
+        f"Machine: {machine}; {time.perf_counter() - t0:.0f} s.",
+    ])
+    print(md)
+    if not args.no_write:
+        write_section("soil", md)
+
+
+if __name__ == "__main__":
+    main()
