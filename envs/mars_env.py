@@ -76,8 +76,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     slip angle and load MuJoCo measures for it, every physics step
     (:mod:`marstta.envs.terramechanics`); the ground under each class is
     :data:`marstta.envs.soils.CLASS_GROUND`, each sand patch drawing a kind (firm, loose,
-    drift) from the terrain's seed (or from its metadata's ``"sand_patch_kinds"``: one
-    kind for all patches or a list, see :func:`marstta.envs.soils.sand_patches`). Rigid
+    drift) from the terrain's seed with its generation's ``sand_kind_weights`` (or from
+    its metadata's ``"sand_patch_kinds"``: one kind for all patches or a list, see
+    :func:`marstta.envs.soils.sand_patches`). Rigid
     ground (bedrock, rocks, ridges) keeps
     MuJoCo's Coulomb contact. Wheels sink in sand; where the pull at the slip cannot
     overcome compaction resistance and grade the rover slows, digs in and stalls while
@@ -281,9 +282,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._truth = GroundTruthMap(terrain, cfg.cost_map_resolution_m)
         self._labels = GridMap.from_layers(terrain.resolution, terrain.origin,
                                            **{LABEL: terrain.labels,
-                                              GROUND: ground_map(terrain.labels, terrain.seed,
-                                                                 terrain.metadata.get(
-                                                                     SAND_KINDS_KEY))})
+                                              GROUND: self._ground_map(terrain)})
         self._tasks = TaskSampler(self._truth.grid, cfg.clearance_m, cfg.corridor_clearance_m)
         if navcam:
             side = cfg.navcam_map_px
@@ -295,6 +294,13 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             self.perception = NavcamMap(self.model, self.data, terrain, params, self._labeller)
         else:
             self.perception = self._truth
+
+    @staticmethod
+    def _ground_map(terrain: Terrain) -> np.ndarray:
+        """Wheel-model ground id per cell: sand kinds from the terrain's metadata, else
+        drawn from its seed with its generation's weights."""
+        return ground_map(terrain.labels, terrain.seed, terrain.metadata.get(SAND_KINDS_KEY),
+                          terrain.params.get("sand_kind_weights"))
 
     def _draw_task(self, redraw_terrain: bool, options: dict) -> Task:
         """A task of the configured family from ``self.np_random``; a ``crossing`` task is

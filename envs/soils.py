@@ -19,6 +19,7 @@ transcription of the source, not from the source itself (see ``docs/issue19_rese
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -141,7 +142,9 @@ class RigidGround:
 #: Bedrock, rocks and ridges.
 ROCK = RigidGround("rock", 35.0, "modelling choice: rock-on-metal grip tan(35 deg)")
 
-#: The sand kinds a sand patch draws from, and their probabilities.
+#: The sand kinds a sand patch draws from, and their default probabilities (a modelling
+#: choice: most sand slows the rover, some traps it; a terrain's generation parameters
+#: may weight them otherwise, ``TerrainParams.sand_kind_weights``).
 SAND_KINDS: dict[str, Soil] = {"firm": FIRM_SAND, "loose": LOOSE_SAND, "drift": DRIFT_SAND}
 SAND_KIND_WEIGHTS: dict[str, float] = {"firm": 0.3, "loose": 0.4, "drift": 0.3}
 
@@ -183,15 +186,16 @@ SAND_KIND_STREAM = 0x5A4D
 SAND_KINDS_KEY = "sand_patch_kinds"
 
 
-def sand_patches(labels: np.ndarray, seed: int | None, kinds: str | list[str] | None = None
-                 ) -> tuple[np.ndarray, list[str]]:
+def sand_patches(labels: np.ndarray, seed: int | None, kinds: str | list[str] | None = None,
+                 weights: Sequence[float] | None = None) -> tuple[np.ndarray, list[str]]:
     """The sand patches of a class map and the kind of each.
 
     A patch is a 4-connected region of sand cells, numbered in raster order of its first
     cell. Returns the (rows, cols) int32 patch index (0 off sand, patch ``i`` is
     ``i + 1``) and each patch's kind: ``kinds`` when given (one name for all, or one per
-    patch), else drawn with :data:`SAND_KIND_WEIGHTS` from
-    ``default_rng([seed, SAND_KIND_STREAM])`` (seed None: 0)."""
+    patch), else drawn from ``default_rng([seed, SAND_KIND_STREAM])`` (seed None: 0)
+    with ``weights`` (one per kind of :data:`SAND_KINDS`, in its order; default
+    :data:`SAND_KIND_WEIGHTS`)."""
     patch, count = ndimage.label(np.asarray(labels) == TerrainClass.SAND)
     if kinds is not None:
         names = [kinds] * count if isinstance(kinds, str) else list(kinds)
@@ -200,20 +204,30 @@ def sand_patches(labels: np.ndarray, seed: int | None, kinds: str | list[str] | 
             raise ValueError(f"sand kinds must be one of {sorted(SAND_KINDS)} for each of "
                              f"the {count} patches, got {kinds!r}")
         return patch.astype(np.int32), names
-    names = list(SAND_KIND_WEIGHTS)
-    weights = np.array([SAND_KIND_WEIGHTS[k] for k in names])
+    names = list(SAND_KINDS)
+    w = check_sand_weights(SAND_KIND_WEIGHTS.values() if weights is None else weights)
     rng = np.random.default_rng([0 if seed is None else int(seed), SAND_KIND_STREAM])
-    drawn = rng.choice(len(names), size=count, p=weights / weights.sum())
+    drawn = rng.choice(len(names), size=count, p=w / w.sum())
     return patch.astype(np.int32), [names[k] for k in drawn]
 
 
-def ground_map(labels: np.ndarray, seed: int | None, kinds: str | list[str] | None = None
-               ) -> np.ndarray:
+def check_sand_weights(weights: Iterable[float]) -> np.ndarray:
+    """``weights`` as a float array, one non-negative weight per sand kind (some > 0)."""
+    w = np.asarray(list(weights), dtype=np.float64)
+    if w.shape != (len(SAND_KINDS),) or not np.all(np.isfinite(w)) or np.any(w < 0) \
+            or w.sum() <= 0:
+        raise ValueError(f"sand kind weights must be {len(SAND_KINDS)} non-negative numbers "
+                         f"(for {list(SAND_KINDS)}) with a positive sum, got {weights!r}")
+    return w
+
+
+def ground_map(labels: np.ndarray, seed: int | None, kinds: str | list[str] | None = None,
+               weights: Sequence[float] | None = None) -> np.ndarray:
     """Ground id (index of :data:`GROUNDS`) of every cell of a class map: uint8 (rows,
     cols); each sand patch gets its kind from :func:`sand_patches`."""
     labels = np.asarray(labels)
     ground = CLASS_GROUND[labels]
-    patch, names = sand_patches(labels, seed, kinds)
+    patch, names = sand_patches(labels, seed, kinds, weights)
     if names:
         per_patch = np.array([0] + [SAND_GROUND_ID[k] for k in names], dtype=np.uint8)
         sand = patch > 0
@@ -221,11 +235,11 @@ def ground_map(labels: np.ndarray, seed: int | None, kinds: str | list[str] | No
     return ground
 
 
-def sand_summary(labels: np.ndarray, seed: int | None,
-                 kinds: str | list[str] | None = None) -> dict[str, dict[str, float]]:
+def sand_summary(labels: np.ndarray, seed: int | None, kinds: str | list[str] | None = None,
+                 weights: Sequence[float] | None = None) -> dict[str, dict[str, float]]:
     """Per sand kind: the number of patches and their share of the map's cells (JSON,
     for a terrain's metadata)."""
-    patch, names = sand_patches(labels, seed, kinds)
+    patch, names = sand_patches(labels, seed, kinds, weights)
     cells = np.bincount(patch.ravel(), minlength=len(names) + 1)[1:]
     out = {}
     for kind in SAND_KIND_WEIGHTS:

@@ -53,7 +53,7 @@ from marstta.core.classes import TerrainClass
 from marstta.core.validation import non_negative, odd_window, positive, unit_interval
 from marstta.tta.params import PAPER_RESOLUTION_M, TTAParams
 
-from ..soils import sand_summary
+from ..soils import SAND_KIND_WEIGHTS, check_sand_weights, sand_summary
 from .terrain import Terrain, class_fractions
 
 #: Largest grid generate_terrain builds (cells), a guard against accidental huge maps.
@@ -107,6 +107,8 @@ class TerrainParams:
     dune_wavelength_m: float = 5.0
     ripple_amplitude_m: float = 0.004  #: amplitude of wind ripples
     ripple_wavelength_m: float = 0.2
+    #: weights of the sand kinds the patches draw (firm, loose, drift: marstta.envs.soils)
+    sand_kind_weights: tuple[float, float, float] = tuple(SAND_KIND_WEIGHTS.values())
     # bedrock
     bedrock_fraction: float = 0.10  #: requested fraction of bedrock cells
     bedrock_patch_scale_m: float = 3.0
@@ -175,6 +177,7 @@ class TerrainParams:
         if not 0.0 <= self.rock_k < 1.0:
             raise ValueError(f"rock_k must be in [0, 1), got {self.rock_k!r}")
         odd_window("sand_window_cells", self.sand_window_cells)
+        check_sand_weights(self.sand_kind_weights)
         _range("crater_diameter_m", self.crater_diameter_m)
         _range("rock_diameter_m", self.rock_diameter_m)
         _range("rock_height_ratio", self.rock_height_ratio)
@@ -190,7 +193,8 @@ class TerrainParams:
                              "under the analysis' 10 deg slope threshold")
 
 
-#: Difficulty presets; ``sand_field`` is a medium terrain dominated by dunes.
+#: Difficulty presets; ``sand_field`` is a medium terrain dominated by dunes, most of them
+#: drift sand (the ripples and dunes where Spirit and Opportunity were caught).
 DIFFICULTIES: dict[str, TerrainParams] = {
     "easy": TerrainParams(relief_1m_m=0.03, sand_fraction=0.06, bedrock_fraction=0.06,
                           crater_density=0.5, rock_k=0.03, ridge_density=0.0,
@@ -208,7 +212,7 @@ DIFFICULTIES: dict[str, TerrainParams] = {
     "sand_field": TerrainParams(relief_1m_m=0.04, sand_fraction=0.4, sand_patch_scale_m=10.0,
                                 bedrock_fraction=0.06, crater_density=0.5, rock_k=0.05,
                                 ridge_density=0.0, dune_amplitude_m=0.04,
-                                dune_wavelength_m=6.0),
+                                dune_wavelength_m=6.0, sand_kind_weights=(0.1, 0.3, 0.6)),
 }
 
 #: Order of the independent random streams spawned from the seed.
@@ -696,7 +700,7 @@ def generate_terrain(seed: int, size_m: float = 40.0, resolution: float = 0.02,
         "traces": trace_rec,
         "holes": hole_rec,
         # the soil kind each sand patch draws (marstta.envs.soils), from the same seed
-        "sand_kinds": sand_summary(labels, seed),
+        "sand_kinds": sand_summary(labels, seed, weights=p.sand_kind_weights),
     }
     return Terrain(height=height.astype(np.float32), labels=labels, resolution=res,
                    seed=int(seed), params=params, metadata=metadata)

@@ -105,10 +105,18 @@ def test_sand_kinds_can_be_set_and_bad_ones_are_refused():
     assert summary["drift"]["patches"] == 0
 
 
-def test_generated_terrains_record_their_sand_kinds():
+def test_generated_terrains_record_their_sand_kinds_and_sand_fields_are_mostly_drift():
     t = generate_terrain(3, 16.0, 0.05, "sand_field")
     kinds = t.metadata["sand_kinds"]
     assert set(kinds) == set(SAND_KINDS)
     share = sum(k["fraction"] for k in kinds.values())
     assert share == pytest.approx(t.class_fractions()["sand"])
-    assert kinds == sand_summary(t.labels, t.seed)
+    assert kinds == sand_summary(t.labels, t.seed, weights=t.params["sand_kind_weights"])
+    weights = dict(zip(SAND_KINDS, t.params["sand_kind_weights"], strict=True))
+    assert weights["drift"] > SAND_KIND_WEIGHTS["drift"]
+    labels = _two_patches()
+    drawn = [k for s in range(300) for k in sand_patches(labels, s, weights=list(
+        weights.values()))[1]]
+    assert drawn.count("drift") / len(drawn) == pytest.approx(weights["drift"], abs=0.07)
+    with pytest.raises(ValueError, match="sand kind weights"):
+        generate_terrain(3, 16.0, 0.05, "medium", sand_kind_weights=(1.0, -1.0, 0.0))
