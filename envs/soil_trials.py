@@ -161,3 +161,36 @@ def climb_limit_deg(env: MarsTTAEnv, ground: str, lo: float = 0.0, hi: float = 3
             hi = mid
     return 0.5 * (lo + hi)
 
+
+
+def turn_radius_m(env: MarsTTAEnv, ground: str, steer: float = 1.0, throttle: float = 1.0,
+                  seconds: float = 20.0) -> float:
+    """Radius (m) of the circle the rover drives on flat ``ground`` at constant
+    ``steer`` and ``throttle`` (least-squares circle through its track after 4 s)."""
+    terrain = trial_terrain(ground)
+    centre = terrain.size_m[0] / 2.0
+    env.reset(seed=0, options={"terrain": terrain, "start": (centre, 8.0, 0.0),
+                               "goal": (1.5, 1.5)})
+    track = []
+    for _ in range(int(round(seconds / env.config.control_dt_s))):
+        env.step(np.array([throttle, steer], np.float32))
+        track.append(env.rover_pose()[:2])
+    xy = np.array(track[int(round(4.0 / env.config.control_dt_s)):])
+    a = np.column_stack([2.0 * xy, np.ones(len(xy))])
+    cx, cy, c = np.linalg.lstsq(a, (xy ** 2).sum(axis=1), rcond=None)[0]
+    return float(math.sqrt(c + cx ** 2 + cy ** 2))
+
+
+def side_slope_drift(env: MarsTTAEnv, ground: str, slope_deg: float,
+                     seconds: float = 15.0) -> float:
+    """Downhill drift per metre driven (a fraction) of the rover driving straight across
+    a uniform side slope of ``ground``, its wheels pointing along the contour."""
+    terrain = trial_terrain(ground, slope_deg)  # rises along +x: drive along +y
+    x = terrain.size_m[0] / 2.0
+    env.reset(seed=0, options={"terrain": terrain, "start": (x, 4.0, math.pi / 2.0),
+                               "goal": (x, terrain.size_m[1] - 3.0)})
+    start = env.rover_pose()
+    for _ in range(int(round(seconds / env.config.control_dt_s))):
+        env.step(np.array([1.0, 0.0], np.float32))
+    end = env.rover_pose()
+    return float((start[0] - end[0]) / max(end[1] - start[1], 1e-9))

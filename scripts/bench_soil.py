@@ -28,8 +28,10 @@ from marstta.envs.soil_trials import (  # noqa: E402
     drive_straight,
     pull_ratio,
     rolling_wheel,
+    side_slope_drift,
     steady_slip,
     trial_terrain,
+    turn_radius_m,
 )
 from marstta.envs.soils import MARS_SOIL, SAND_KINDS  # noqa: E402
 
@@ -96,6 +98,19 @@ def strips(env: MarsTTAEnv) -> list[str]:
     return rows
 
 
+def steering(env: MarsTTAEnv) -> list[str]:
+    rows = ["| ground | full-lock radius forward (m) | in reverse (m) | half lock (m) "
+            "| downhill drift across a 5 deg side slope | across 10 deg |",
+            "|---|---|---|---|---|---|"]
+    for name in ("bedrock", "soil", "firm"):
+        rows.append(f"| {name} | {turn_radius_m(env, name):.2f} | "
+                    f"{turn_radius_m(env, name, throttle=-1.0):.2f} | "
+                    f"{turn_radius_m(env, name, steer=0.5):.2f} | "
+                    f"{100 * side_slope_drift(env, name, 5.0):.0f} % | "
+                    f"{100 * side_slope_drift(env, name, 10.0):.0f} % |")
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-write", action="store_true")
@@ -109,6 +124,8 @@ def main() -> None:
     wheel_rows = single_wheel(env, load)
     slope_rows, limits, trials = slopes(env, load)
     strip_rows = strips(env)
+    steer_rows = steering(env)
+    half_lock = 1.0 / env.rover.curvature(0.5 * env.rover.max_steer_rad)
     mass = load * 6 / MARS_GRAVITY
     grade10 = mass * MARS_GRAVITY * math.sin(math.radians(10.0)) / 6 * env.rover.wheel_radius_m
     limit_rows = ["| ground | predicted (deg) | measured in MuJoCo (deg) | difference |",
@@ -158,6 +175,16 @@ def main() -> None:
         "### Flat sand strips across the path (start 3 m before, goal 3 m after)",
         "",
         *strip_rows,
+        "",
+        "### Steering on soft ground: turning circles and side slopes (flat, full throttle)",
+        "",
+        f"Commanded: {env.rover.min_turn_radius_m:g} m at full lock, {half_lock:.2f} m at "
+        "half lock. The lateral force is the Ishigami lateral shear alone (the bulldozing of "
+        "the wheel's side wall, which Ishigami et al. 2007 add, is not modelled), so the "
+        "rover understeers and crabs downhill on soft ground; the navigator's path follower "
+        "has to absorb both.",
+        "",
+        *steer_rows,
         "",
         "### Against published rover observations",
         "",

@@ -41,8 +41,8 @@ from marstta.bench.results import (
 )
 from marstta.bench.runner import load_results
 from marstta.bench.stats import aggregate
-from marstta.envs import Terrain
-from marstta.envs.soils import MARS_SOIL, SAND_KIND_WEIGHTS, SAND_KINDS
+from marstta.envs import DIFFICULTIES, Terrain
+from marstta.envs.soils import MARS_SOIL, SAND_KINDS
 from marstta.rl.agent import SHIPPED_POLICY
 from marstta.rl.policy_io import load_policy
 from marstta.tta import TerrainClass, TTAParams, gep_cost, terrain_features
@@ -99,19 +99,20 @@ def rl_note(truth: list[dict]) -> str:
 
 def soil_note() -> str:
     """Which wheel-soil model the numbers rest on, from the soil table itself."""
-    kinds = "; ".join(f"{k}, {100 * w:.0f} % of patches "
-                      f"({SAND_KINDS[k].sources['pressure-sinkage']})"
-                      for k, w in SAND_KIND_WEIGHTS.items())
+    kinds = "; ".join(f"{k}: {SAND_KINDS[k].sources['pressure-sinkage']}" for k in SAND_KINDS)
+    weights = ", ".join(
+        f"{name} " + "/".join(f"{w:g}" for w in DIFFICULTIES[name].sand_kind_weights)
+        for name in ("medium", "sand_field"))
     return (f"Soil model: the Wong-Reece rigid wheel (`envs/wheel_stress.py`) applied to "
             f"each wheel at every physics step from its measured slip, slip angle and load "
             f"(`envs/terramechanics.py`, issue 19): sinkage, thrust, motion resistance, "
             f"lateral force and torque; entrapment is the rover not moving while its wheels "
             f"spin. Soil is {MARS_SOIL.name} ({MARS_SOIL.sources['pressure-sinkage']}; "
             f"friction {MARS_SOIL.friction_deg:g} deg), wheel tracks the same compacted; "
-            f"bedrock, rocks and ridges are rigid. Each "
-            f"sand patch draws its kind from the terrain seed: {kinds}. The model's "
-            f"validation (single wheel, slopes, sand strips) is `docs/benchmarks.md`, "
-            f"section soil.")
+            f"bedrock, rocks and ridges are rigid. Sand kinds: {kinds}. Each sand patch "
+            f"draws its kind from the terrain seed, with weights ({'/'.join(SAND_KINDS)}) "
+            f"{weights}. The model's validation (single wheel, slopes, sand strips) is "
+            f"`docs/benchmarks.md`, section soil.")
 
 
 def section(title: str, *body: str) -> list[str]:

@@ -13,8 +13,10 @@ from marstta.envs.soil_trials import (
     climb_limit_deg,
     climbable_slope_deg,
     drive_straight,
+    side_slope_drift,
     steady_slip,
     trial_terrain,
+    turn_radius_m,
 )
 from marstta.envs.soils import FIRM_SAND, GROUNDS, MARS_SOIL, SAND_KINDS
 from marstta.envs.terramechanics import WheelParams, soil_table
@@ -122,3 +124,13 @@ def test_backing_out_works_downhill_and_not_from_drift_sand(env):
 def test_each_ground_has_its_contact():
     assert [g.name for g in GROUNDS][:3] == ["Mars soil", "compacted soil", "rock"]
     assert math.isclose(GROUNDS[2].tan_phi, math.tan(math.radians(35.0)))
+
+
+def test_on_soft_ground_the_rover_understeers_and_crabs_downhill_but_not_on_rock(env):
+    r_min = env.rover.min_turn_radius_m
+    assert turn_radius_m(env, "bedrock") == pytest.approx(r_min, rel=0.03)
+    soft = turn_radius_m(env, "soil")
+    assert r_min * 1.03 < soft < r_min * 1.3  # lateral shear needs slip angles
+    assert abs(side_slope_drift(env, "bedrock", 10.0)) < 0.03
+    drift5, drift10 = side_slope_drift(env, "soil", 5.0), side_slope_drift(env, "soil", 10.0)
+    assert 0.0 < drift5 < drift10 < 0.3
