@@ -176,7 +176,8 @@ def main() -> None:
         "",
         *strip_rows,
         "",
-        "### Steering on soft ground: turning circles on the flat and straight runs across side slopes (full throttle)",
+        "### Steering on soft ground: turning circles on the flat and straight runs across "
+        "side slopes (full throttle)",
         "",
         f"Commanded: {env.rover.min_turn_radius_m:g} m at full lock, {half_lock:.2f} m at "
         "half lock. The lateral force is the Ishigami lateral shear alone (the bulldozing of "
