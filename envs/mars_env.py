@@ -443,9 +443,8 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         curvature = rover.curvature(a[1] * rover.max_steer_rad)
         steer, v_wheel = wheel_commands(speed, curvature, rover)
         self._spin_cmd = v_wheel / rover.wheel_radius_m
-        classes, grounds = self._ground_under_wheels(d)
-        self._wheel_classes, self._wheel_grounds = classes, grounds
-        self._soil.set_ground(grounds, self._spin_cmd)
+        self._wheel_classes, self._wheel_grounds = self._ground_under_wheels(d)
+        self._soil.set_ground(self._wheel_grounds, self._spin_cmd)
         d.ctrl[self._drive] = self._spin_cmd
         d.ctrl[self._steer] = steer
         unstable = False

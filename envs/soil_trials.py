@@ -37,10 +37,8 @@ def rolling_wheel(soil: Soil, wheel: WheelParams, normal_n: float, slip: float
     """:func:`~marstta.envs.wheel_stress.wheel_forces` of ``wheel`` rolling straight on
     ``soil`` under ``normal_n`` (N) at ``slip``: sinkage (m), pull, lateral force (N),
     torque (N m)."""
-    return wheel_forces(normal_n, slip, 0.0, wheel.radius_m, wheel.width_m, soil.n,
-                        soil.n_slip, soil.k(wheel.width_m), soil.cohesion_pa, soil.tan_phi,
-                        soil.shear_modulus_m, soil.shear_modulus_m, soil.c1, soil.c2,
-                        wheel.max_sinkage_m)
+    return wheel_forces(normal_n, slip, 0.0, wheel.radius_m, wheel.width_m,
+                        *soil.stress_args(wheel.width_m), wheel.max_sinkage_m)
 
 
 def pull_ratio(soil: Soil, wheel: WheelParams, normal_n: float, slip: float) -> float:

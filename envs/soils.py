@@ -69,6 +69,13 @@ class Soil:
     def tan_phi(self) -> float:
         return math.tan(math.radians(self.friction_deg))
 
+    def stress_args(self, width_m: float) -> tuple[float, ...]:
+        """The soil's arguments of :func:`marstta.envs.wheel_stress.wheel_forces` and
+        ``build_table`` for a wheel ``width_m`` wide, in their order: ``n``, ``n_slip``,
+        ``k``, ``c``, ``tan_phi``, ``kx``, ``ky`` (both the shear modulus), ``c1``, ``c2``."""
+        return (self.n, self.n_slip, self.k(width_m), self.cohesion_pa, self.tan_phi,
+                self.shear_modulus_m, self.shear_modulus_m, self.c1, self.c2)
+
 
 _SLIP_SINKAGE = ("modelling choice: n_slip makes the sinkage at 60 % slip 3.5 times the "
                  "static one for this rover's wheel (113.5 N, r 0.13 m, b 0.16 m), the "

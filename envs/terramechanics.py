@@ -112,13 +112,8 @@ class WheelParams:
 def soil_table(soil: Soil, wheel: WheelParams) -> np.ndarray:
     """The :func:`~marstta.envs.wheel_stress.build_table` table of ``soil`` under
     ``wheel`` (built once per process)."""
-    b = wheel.width_m
-    return build_table(wheel.radius_m, b, soil.n, soil.n_slip, soil.k(b), soil.cohesion_pa,
-                       soil.tan_phi, soil.shear_modulus_m, soil.shear_modulus_m, soil.c1,
-                       soil.c2, wheel.max_sinkage_m)
-
-
-
+    return build_table(wheel.radius_m, wheel.width_m, *soil.stress_args(wheel.width_m),
+                       wheel.max_sinkage_m)
 
 
 #: Columns of the per-wheel id array handed to the kernel.
@@ -156,7 +151,7 @@ def _soil_step(sensordata, qvel, site_xmat, xfrc, geom_size, ids, mode, table_of
         body = ids[i, _BODY]
         fx = fy = tq = rs = 0.0
         z_target = 0.0
-        if mode[i] == 1 and load[i] > min_load:
+        if mode[i] == SOFT and load[i] > min_load:
             z_target, fx, fy, tq, rs = table_forces(tables[table_of[i]], theta1, slips,
                                                     angles, radius, load[i],
                                                     slip_state[i, 0], slip_state[i, 1])
@@ -172,7 +167,7 @@ def _soil_step(sensordata, qvel, site_xmat, xfrc, geom_size, ids, mode, table_of
         else:
             for k in range(6):
                 xfrc[body, k] = 0.0
-            if mode[i] != 0:  # braked, or lifted, on soil: the rut stays
+            if mode[i] != RIGID:  # braked, or lifted, on soil: the rut stays
                 z_target = sinkage[i]
         sinkage[i] += sink_alpha * (z_target - sinkage[i])
         geom_size[ids[i, _GEOM], 0] = radius - sinkage[i]
@@ -199,8 +194,12 @@ class WheelSoil:
                  grounds: tuple[Soil | RigidGround, ...] = GROUNDS,
                  static_load_n: float = 100.0) -> None:
         self.wheel = wheel or WheelParams()
-        self.grounds = grounds
         m = self._model = model
+        w = self.wheel
+        dt = m.opt.timestep
+        # per physics step: the filters' gains and the relaxation's inverse length
+        self._gains = (1.0 - math.exp(-dt / w.load_lag_s),
+                       1.0 - math.exp(-dt / w.sinkage_lag_s), 1.0 / w.relaxation_m, dt)
 
         def sensor(name: str) -> int:
             return int(m.sensor_adr[m.sensor(name).id])
@@ -213,20 +212,19 @@ class WheelSoil:
         self._table_of_ground = np.array([soils.index(g) if isinstance(g, Soil) else -1
                                           for g in grounds], np.int64)
         self._tables = np.stack([soil_table(s, self.wheel) for s in soils])
-        self._theta1 = table_entry_angles(self.wheel.radius_m, self.wheel.max_sinkage_m)
-        w = static_load_n
+        self._theta1 = table_entry_angles(w.radius_m, w.max_sinkage_m)
+        load = static_load_n
         # Coulomb coefficient per ground: rigid tan(phi); soil: the skid of a braked wheel
         self._mu = np.array([g.tan_phi if isinstance(g, RigidGround)
                              else -table_forces(self._tables[self._table_of_ground[k]],
                                                 self._theta1, TABLE_SLIPS, TABLE_SLIP_ANGLES,
-                                                self.wheel.radius_m, w, -1.0, 0.0)[1] / w
+                                                w.radius_m, load, -1.0, 0.0)[1] / load
                              for k, g in enumerate(grounds)])
-        self._static_load = w
+        self._static_load = load
         n = len(wheel_names)
         self._mode = np.zeros(n, np.int64)
         self._table = np.zeros(n, np.int64)
         self._acc = np.zeros((n, 6))
-        self._steps = 0
         self.reset()
 
     def reset(self) -> None:
@@ -235,8 +233,8 @@ class WheelSoil:
         self._load = np.full(n, self._static_load)
         self.sinkage_m = np.zeros(n)
         self._slip_state = np.zeros((n, 2))  # relaxed slip and slip angle
-        self.ground = np.zeros(n, np.int64)
-        self._mean = np.zeros((n, 6))
+        self._acc[:] = 0.0
+        self._steps = 0
         self._model.geom_size[self._ids[:, _GEOM], 0] = self.wheel.radius_m
 
     def set_ground(self, ground: np.ndarray, spin_cmd: np.ndarray) -> None:
@@ -244,7 +242,6 @@ class WheelSoil:
         (rad/s) for the coming control step: sets each wheel's contact (frictionless on
         soil while driven, Coulomb otherwise)."""
         g = np.asarray(ground, dtype=np.int64)
-        self.ground = g
         table = self._table_of_ground[g]
         braked = np.abs(np.asarray(spin_cmd, dtype=np.float64)) < BRAKED_SPIN_RADPS
         self._mode = np.where(table >= 0, np.where(braked, BRAKED, SOFT), RIGID)
@@ -258,17 +255,18 @@ class WheelSoil:
     def apply(self, data: mujoco.MjData) -> None:
         """The soil forces of one physics step (call between ``mj_step1`` and
         ``mj_step2``)."""
-        w, m = self.wheel, self._model
-        dt = m.opt.timestep
+        w = self.wheel
         _soil_step(data.sensordata, data.qvel, data.site_xmat, data.xfrc_applied,
-                   m.geom_size, self._ids, self._mode, self._table, self._tables,
+                   self._model.geom_size, self._ids, self._mode, self._table, self._tables,
                    self._theta1, TABLE_SLIPS, TABLE_SLIP_ANGLES, w.radius_m,
-                   w.slip_floor_mps, w.hold_speed_mps, w.min_load_n,
-                   1.0 - math.exp(-dt / w.load_lag_s), 1.0 - math.exp(-dt / w.sinkage_lag_s),
-                   1.0 / w.relaxation_m, dt,
+                   w.slip_floor_mps, w.hold_speed_mps, w.min_load_n, *self._gains,
                    self._load, self.sinkage_m, self._slip_state, self._acc)
         self._steps += 1
-        self._mean = self._acc / self._steps
+
+    def _mean(self, column: int) -> np.ndarray:
+        """(n,) mean of accumulator ``column`` over the physics steps since
+        :meth:`set_ground` (zeros before the first)."""
+        return self._acc[:, column] / max(self._steps, 1)
 
     def clear(self, data: mujoco.MjData) -> None:
         """Remove the soil's applied forces (before settling or after a reset)."""
@@ -277,32 +275,32 @@ class WheelSoil:
     @property
     def slip(self) -> np.ndarray:
         """(n,) measured slip per wheel, mean over the last control step."""
-        return self._mean[:, 0].copy()
+        return self._mean(0)
 
     @property
     def slip_angle(self) -> np.ndarray:
         """(n,) slip angle per wheel (rad), mean over the last control step."""
-        return self._mean[:, 1].copy()
+        return self._mean(1)
 
     @property
     def spin(self) -> np.ndarray:
         """(n,) |spin rate| per wheel (rad/s), mean over the last control step."""
-        return self._mean[:, 2].copy()
+        return self._mean(2)
 
     @property
     def pull_n(self) -> np.ndarray:
         """(n,) the model's drawbar pull per wheel along its heading (N), mean."""
-        return self._mean[:, 3].copy()
+        return self._mean(3)
 
     @property
     def torque_nm(self) -> np.ndarray:
         """(n,) soil resisting torque per wheel (N m), mean."""
-        return self._mean[:, 4].copy()
+        return self._mean(4)
 
     @property
     def resistance_n(self) -> np.ndarray:
         """(n,) the normal stress's motion resistance per wheel (N), mean."""
-        return self._mean[:, 5].copy()
+        return self._mean(5)
 
     @property
     def load_n(self) -> np.ndarray:

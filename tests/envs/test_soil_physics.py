@@ -51,10 +51,8 @@ def test_the_table_reproduces_the_direct_model():
         table = soil_table(soil, wheel)
         for _ in range(40):
             w, s, b = rng.uniform(20, 300), rng.uniform(-1, 1), rng.uniform(-0.8, 0.8)
-            ref = wheel_forces(w, s, b, wheel.radius_m, wheel.width_m, soil.n, soil.n_slip,
-                               soil.k(wheel.width_m), soil.cohesion_pa, soil.tan_phi,
-                               soil.shear_modulus_m, soil.shear_modulus_m, soil.c1, soil.c2,
-                               wheel.max_sinkage_m)
+            ref = wheel_forces(w, s, b, wheel.radius_m, wheel.width_m,
+                               *soil.stress_args(wheel.width_m), wheel.max_sinkage_m)
             got = table_forces(table, theta1, TABLE_SLIPS, TABLE_SLIP_ANGLES,
                                wheel.radius_m, w, s, b)
             assert got[0] == pytest.approx(ref[0], rel=0.02, abs=2e-4)

@@ -29,9 +29,7 @@ R, B, LOAD = 0.13, 0.16, 113.5
 
 
 def pull_coefficient(soil: Soil, slip: float) -> float:
-    _, fx, _, _ = wheel_forces(LOAD, slip, 0.0, R, B, soil.n, soil.n_slip, soil.k(B),
-                               soil.cohesion_pa, soil.tan_phi, soil.shear_modulus_m,
-                               soil.shear_modulus_m, soil.c1, soil.c2, 0.6 * R)
+    _, fx, _, _ = wheel_forces(LOAD, slip, 0.0, R, B, *soil.stress_args(B), 0.6 * R)
     return fx / LOAD
 
 
