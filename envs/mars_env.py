@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-from collections import deque
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -14,26 +13,29 @@ import mujoco
 import numpy as np
 from gymnasium import spaces, utils
 
-from marstta.core.grid import COST, ELEVATION, GROUND, LABEL, GridMap
+from marstta.core.grid import ELEVATION, GROUND, LABEL, GridMap
 from marstta.planners import PlannerParams, plan
 from marstta.tta.classifier import make_classifier
 from marstta.tta.stereo import StereoParams
 
 from . import rendering
 from .config import MarsTTAConfig
+from .map_lookup import MapPatch, layer_values
 from .navcam import NavcamParams
 from .navcam_mapper import NavcamMapperParams
+from .outcomes import CollisionCounter, EntrapmentWindow
 from .perception import GroundTruthMap, NavcamMap
 from .rover import MARS_GRAVITY, STEERED, WHEELS, check_model, wheel_commands
 from .scene import MAX_TEXTURE_SIDE, Scene, SceneSettings, build_scene
 from .soils import GROUNDS, SAND_KINDS_KEY, ground_map
 from .tasks import Task, TaskSampler
 from .terrain import Terrain, generate_terrain, terrain_texture
-from .terramechanics import WheelParams, WheelSoil
+from .terramechanics import BRAKED_SPIN_RADPS, WheelParams, WheelSoil
 
 #: MuJoCo warnings that mean the simulation diverged (MuJoCo then resets the data).
-_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                        mujoco.mjtWarning.mjWARN_BADQACC)
+_DIVERGENCE_WARNINGS = np.array([mujoco.mjtWarning.mjWARN_BADQPOS,
+                                 mujoco.mjtWarning.mjWARN_BADQVEL,
+                                 mujoco.mjtWarning.mjWARN_BADQACC], np.int64)
 
 #: Texel size (m) of the terrain texture when the Navcam maps: stereo needs fine texture.
 NAVCAM_TEXEL_M = 0.02
@@ -211,8 +213,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             obs["navcam_left"] = spaces.Box(0, 255, shape, np.uint8)
             obs["navcam_right"] = spaces.Box(0, 255, shape, np.uint8)
         self.observation_space = spaces.Dict(obs)
-        half = (np.arange(n) - (n - 1) / 2.0) * cfg.map_patch_resolution_m
-        self._patch_y, self._patch_x = np.meshgrid(half, half, indexing="ij")
+        self._patch = MapPatch(n, cfg.map_patch_resolution_m)
         self.rover = cfg.rover
         self._wheel = WheelParams(radius_m=self.rover.wheel_radius_m,
                                   width_m=self.rover.wheel_width_m)
@@ -268,15 +269,22 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._chassis = m.body("chassis").id
-        self._wheel_geoms = np.array([m.geom(f"wheel_{w}").id for w in WHEELS])
         self._wheel_bodies = np.array([m.body(f"wheel_{w}").id for w in WHEELS])
-        self._body_geoms = np.array([m.geom("chassis_box").id, m.geom("mast").id])
         self._drive = np.array([m.actuator(f"drive_{w}").id for w in WHEELS])
         self._steer = np.array([m.actuator(f"steer_{w}").id for w in STEERED])
         total_mass = float(m.body_subtreemass[self._chassis])
         self._static_load = total_mass * MARS_GRAVITY / len(WHEELS)
         self._soil = WheelSoil(m, WHEELS, self._wheel, GROUNDS, self._static_load)
+        self._collisions = CollisionCounter(
+            m, self._scene.hfield_geom, np.array([m.geom(f"wheel_{w}").id for w in WHEELS]),
+            np.array([m.geom("chassis_box").id, m.geom("mast").id]),
+            cfg.impact_load_factor * self._static_load, cfg.collision_debounce_s,
+            IMPACT_FACE_DEG)
         self._spin_cmd = np.zeros(len(WHEELS))
+        t = self._scene.physics_terrain
+        margin = self.map_margin_m
+        self._map_lo = np.array(t.origin) + margin
+        self._map_hi = np.array(t.origin) + np.array(t.size_m) - margin
         # the ground truth, analysed once per terrain: task sampling, soil grade, and the
         # map patch unless the rover maps with its Navcam
         self._truth = GroundTruthMap(terrain, cfg.cost_map_resolution_m)
@@ -396,16 +404,15 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         # drawn after the task in every mode, so a seed gives the same task whatever the map
         self.perception.reset(np.random.default_rng(int(self.np_random.integers(0, 2**31 - 1))))
         self._steps = 0
-        self._collisions = 0
-        self._body_last = -np.inf
-        self._impact_last = np.full(len(WHEELS), -np.inf)
+        self._collisions.reset()
         self._distance = 0.0
         self._sim_time = 0.0
         self._last_xy = self.data.xpos[self._chassis, :2].copy()
         self._goal_dist = float(np.hypot(*(goal - self._last_xy)))
-        self._history: deque = deque(maxlen=max(1, int(round(self.config.entrapment_window_s
-                                                             / self._dt))))
-        self._last_obs = self._observation()
+        self._window = EntrapmentWindow(max(1, int(round(self.config.entrapment_window_s
+                                                         / self._dt))))
+        self._spin = 0.0
+        self._last_obs = self._observation(*_euler(self.data.xmat[self._chassis]))
         info = self._info(False, False, False, False)
         if self.render_mode == "human":
             self.render()
@@ -456,9 +463,8 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
                     mujoco.mj_step2(m, d)
         except mujoco.FatalError:
             unstable = True
-        warn = sum(d.warning[w].number for w in _DIVERGENCE_WARNINGS)
-        unstable = unstable or warn > 0 or not (np.isfinite(d.qpos).all()
-                                                and np.isfinite(d.qvel).all())
+        # MuJoCo resets a diverged state itself and counts the warning
+        unstable = unstable or d.warning.number[_DIVERGENCE_WARNINGS].any()
         if unstable:
             info = self._info(False, False, False, False)
             info["sim_unstable"] = True
@@ -471,12 +477,14 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         moved = float(np.hypot(*(xy - self._last_xy)))
         self._distance += moved
         self._last_xy = xy
-        new_collisions = self._count_collisions()
-        roll, pitch, _ = _euler(d.xmat[self._chassis])
+        new_collisions = self._collisions.update(d, self._sim_time)
+        roll, pitch, yaw = _euler(d.xmat[self._chassis])
         rolled = (abs(roll) > math.radians(cfg.roll_limit_deg)
                   or abs(pitch) > math.radians(cfg.pitch_limit_deg))
-        self._history.append((moved, abs(a[0]), self._spin_ratio()))
-        entrapped = self._entrapped()
+        self._spin = self._soil.spin_ratio(self._spin_cmd)
+        self._window.push(moved, abs(a[0]), self._spin)
+        entrapped = self._window.trapped(cfg.entrapment_progress_m, cfg.entrapment_min_throttle,
+                                         cfg.entrapment_min_spin)
         dist = float(np.hypot(*(self.goal - xy)))
         success = dist <= cfg.goal_tolerance_m
         w = cfg.reward
@@ -487,7 +495,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         off_map = not self._on_map(xy)
         terminated = bool(success or rolled or entrapped)
         if not off_map:
-            self._last_obs = self._observation()
+            self._last_obs = self._observation(roll, pitch, yaw)
         else:  # the patch would leave the map: keep the last one, as a fresh copy
             self._last_obs = {k: v.copy() for k, v in self._last_obs.items()}
         info = self._info(success, rolled, entrapped, False)
@@ -499,64 +507,11 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     def _ground_under_wheels(self, d: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """(class id, ground id) under each wheel's hub (soil off the map)."""
         xy = d.xpos[self._wheel_bodies, :2]
-        classes = self._labels.sample(LABEL, xy, fill=0)
-        return classes, self._labels.sample(GROUND, xy, fill=0).astype(np.int64)
+        return (layer_values(self._labels, LABEL, xy, 0),
+                layer_values(self._labels, GROUND, xy, 0).astype(np.int64))
 
     def _driven(self) -> np.ndarray:
-        return np.abs(self._spin_cmd) > 1e-3
-
-    def _spin_ratio(self) -> float:
-        """Measured over commanded spin rate, mean over the driven wheels (0: none)."""
-        driven = self._driven()
-        if not driven.any():
-            return 0.0
-        return float(np.mean(self._soil.spin[driven] / np.abs(self._spin_cmd[driven])))
-
-    def _count_collisions(self) -> int:
-        """New collisions this step: body-ground contact onsets and wheel impact onsets.
-
-        A wheel impact is a contact on a face steeper than ``IMPACT_FACE_DEG`` (a rock or
-        ridge wall, not the ground it rolls on) pushing with more than
-        ``impact_load_factor`` times the static wheel load.
-        """
-        m, d = self.model, self.data
-        n = d.ncon
-        hf = self._scene.hfield_geom
-        body = False
-        impact = np.zeros(len(WHEELS), bool)
-        if n:
-            g = d.contact.geom[:n]
-            on_ground = (g == hf).any(axis=1)
-            body = bool(np.any(np.isin(g, self._body_geoms).any(axis=1) & on_ground))
-            wheel_of = np.full(m.ngeom, -1)
-            wheel_of[self._wheel_geoms] = np.arange(len(WHEELS))
-            w = np.where(g[:, 0] == hf, wheel_of[g[:, 1]], wheel_of[g[:, 0]])
-            steep = np.abs(d.contact.frame[:n, 2]) < math.cos(math.radians(IMPACT_FACE_DEG))
-            limit = self.config.impact_load_factor * self._static_load
-            force = np.zeros(6)
-            for i in np.flatnonzero(on_ground & (w >= 0) & steep):
-                mujoco.mj_contactForce(m, d, int(i), force)
-                if force[0] > limit:
-                    impact[w[i]] = True
-        # one collision per contact episode: a contact counts again only after a gap
-        now, gap = self._sim_time, self.config.collision_debounce_s
-        new = int(body and now - self._body_last > gap)
-        new += int(np.sum(impact & (now - self._impact_last > gap)))
-        if body:
-            self._body_last = now
-        self._impact_last[impact] = now
-        self._collisions += new
-        return new
-
-    def _entrapped(self) -> bool:
-        cfg, h = self.config, self._history
-        if len(h) < h.maxlen:
-            return False
-        progress = float(sum(e[0] for e in h))
-        throttle = float(np.mean([e[1] for e in h]))
-        spin = float(np.mean([e[2] for e in h]))
-        return (progress < cfg.entrapment_progress_m and throttle >= cfg.entrapment_min_throttle
-                and spin >= cfg.entrapment_min_spin)
+        return np.abs(self._spin_cmd) > BRAKED_SPIN_RADPS
 
     @property
     def map_margin_m(self) -> float:
@@ -566,17 +521,15 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
                 + self._scene.physics_terrain.resolution)
 
     def _on_map(self, xy: np.ndarray) -> bool:
-        t = self._scene.physics_terrain
-        lo = np.array(t.origin) + self.map_margin_m
-        hi = np.array(t.origin) + np.array(t.size_m) - self.map_margin_m
-        return bool(np.all(xy >= lo) and np.all(xy <= hi))
+        lo, hi = self._map_lo, self._map_hi
+        return bool(lo[0] <= xy[0] <= hi[0] and lo[1] <= xy[1] <= hi[1])
 
     # ---- observation and info ---------------------------------------------------------
-    def _observation(self) -> dict[str, np.ndarray]:
+    def _observation(self, roll: float, pitch: float, yaw: float) -> dict[str, np.ndarray]:
+        """The observation now; ``roll``, ``pitch``, ``yaw`` (rad) the chassis attitude."""
         d, cfg = self.data, self.config
         pos = d.xpos[self._chassis]
         rot = d.xmat[self._chassis].reshape(3, 3)
-        roll, pitch, yaw = _euler(d.xmat[self._chassis])
         lin = rot.T @ d.qvel[0:3]
         ang = d.qvel[3:6]  # the free joint's angular velocity is in the body frame
         state = np.array([pos[0], pos[1], pos[2], roll, pitch, math.sin(yaw), math.cos(yaw),
@@ -585,17 +538,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         rel = self.goal - pos[:2]
         goal = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1],
                          math.hypot(*rel)], dtype=np.float32)
-        px = pos[0] + c * self._patch_x - s * self._patch_y
-        py = pos[1] + s * self._patch_x + c * self._patch_y
-        pts = np.stack([px, py], axis=-1)
-        # the ground under the rover from the truth (a Navcam map has none there)
-        ground = self._truth.grid.sample(ELEVATION, pos[None, :2], fill=0.0)[0]
-        seen = self.perception.grid
-        elev = seen.sample(ELEVATION, pts, fill=np.nan) - ground
-        elev = np.nan_to_num(elev, nan=0.0)  # unknown ground: level with the rover
-        cost = seen.sample(COST, pts, fill=1.0)
         obs = {"state": state, "goal": goal,
-               "local_map": np.stack([elev, cost]).astype(np.float32)}
+               "local_map": self._patch.cut(self.perception.grid, pos[0], pos[1], yaw,
+                                            self._truth.grid)}
         if cfg.navcam_images:
             left, right = self.navcam_images()
             obs["navcam_left"], obs["navcam_right"] = left, right
@@ -604,17 +549,18 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     def _info(self, success: bool, rolled: bool, entrapped: bool, unstable: bool) -> dict:
         driven = self._driven()
         slip = self._soil.slip
+        sinkage = self._soil.sinkage_m
         return {
             "is_success": bool(success),
-            "collisions": int(self._collisions),
+            "collisions": int(self._collisions.count),
             "rolled_over": bool(rolled),
             "entrapped": bool(entrapped),
             "sim_unstable": bool(unstable),
-            "sinkage": float(self._soil.sinkage_m.mean()),
-            "sinkage_per_wheel": self._soil.sinkage_m.copy(),
+            "sinkage": float(sinkage.mean()),
+            "sinkage_per_wheel": sinkage,
             "slip": float(slip[driven].mean()) if driven.any() else 0.0,
             "slip_per_wheel": slip,
-            "spin_ratio": self._spin_ratio(),
+            "spin_ratio": self._spin,
             "distance_driven": float(self._distance),
             "sim_time": float(self._sim_time),
             "goal_distance": float(self._goal_dist),

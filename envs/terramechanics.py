@@ -179,6 +179,35 @@ def _soil_step(sensordata, qvel, site_xmat, xfrc, geom_size, ids, mode, table_of
         out[i, 5] += rs
 
 
+@njit(cache=True)
+def _set_contacts(ground, spin_cmd, table_of_ground, mu, geoms, mode, table, condim,
+                  friction):
+    """Each wheel's contact mode, soil table, contact dimension and Coulomb coefficient
+    for the ground id under it and its commanded spin (:meth:`WheelSoil.set_ground`)."""
+    for i in range(ground.shape[0]):
+        t = table_of_ground[ground[i]]
+        if t < 0:
+            mode[i] = RIGID
+        elif abs(spin_cmd[i]) < BRAKED_SPIN_RADPS:
+            mode[i] = BRAKED
+        else:
+            mode[i] = SOFT
+        table[i] = t
+        condim[geoms[i]] = 1 if mode[i] == SOFT else 3
+        friction[geoms[i], 0] = mu[ground[i]]
+
+
+@njit(cache=True)
+def _spin_ratio(spin_sum, steps, spin_cmd):
+    total, n = 0.0, 0
+    for i in range(spin_cmd.shape[0]):
+        cmd = abs(spin_cmd[i])
+        if cmd > BRAKED_SPIN_RADPS:
+            total += spin_sum[i] / steps / cmd
+            n += 1
+    return total / n if n else 0.0
+
+
 class WheelSoil:
     """The soil under the rover's wheels, coupled to a MuJoCo model (module docstring).
 
@@ -225,14 +254,18 @@ class WheelSoil:
         self._mode = np.zeros(n, np.int64)
         self._table = np.zeros(n, np.int64)
         self._acc = np.zeros((n, 6))
+        self._load = np.zeros(n)
+        self._sinkage = np.zeros(n)
+        self._slip_state = np.zeros((n, 2))  # relaxed slip and slip angle
+        self._bound: tuple[mujoco.MjData, tuple] | None = None
         self.reset()
 
     def reset(self) -> None:
         """Forget the soil state: wheels on the surface at the static load."""
-        n = len(self._ids)
-        self._load = np.full(n, self._static_load)
-        self.sinkage_m = np.zeros(n)
-        self._slip_state = np.zeros((n, 2))  # relaxed slip and slip angle
+        # in place: apply() holds views of these arrays
+        self._load[:] = self._static_load
+        self._sinkage[:] = 0.0
+        self._slip_state[:] = 0.0
         self._acc[:] = 0.0
         self._steps = 0
         self._model.geom_size[self._ids[:, _GEOM], 0] = self.wheel.radius_m
@@ -241,27 +274,33 @@ class WheelSoil:
         """Ground id (index of ``grounds``) under each wheel and its commanded spin
         (rad/s) for the coming control step: sets each wheel's contact (frictionless on
         soil while driven, Coulomb otherwise)."""
-        g = np.asarray(ground, dtype=np.int64)
-        table = self._table_of_ground[g]
-        braked = np.abs(np.asarray(spin_cmd, dtype=np.float64)) < BRAKED_SPIN_RADPS
-        self._mode = np.where(table >= 0, np.where(braked, BRAKED, SOFT), RIGID)
-        self._table = table
-        m, geom = self._model, self._ids[:, _GEOM]
-        m.geom_condim[geom] = np.where(self._mode == SOFT, 1, 3)
-        m.geom_friction[geom, 0] = self._mu[g]
+        m = self._model
+        _set_contacts(np.asarray(ground, dtype=np.int64), np.asarray(spin_cmd, np.float64),
+                      self._table_of_ground, self._mu, self._ids[:, _GEOM], self._mode,
+                      self._table, m.geom_condim, m.geom_friction)
         self._acc[:] = 0.0
         self._steps = 0
 
     def apply(self, data: mujoco.MjData) -> None:
         """The soil forces of one physics step (call between ``mj_step1`` and
         ``mj_step2``)."""
-        w = self.wheel
-        _soil_step(data.sensordata, data.qvel, data.site_xmat, data.xfrc_applied,
-                   self._model.geom_size, self._ids, self._mode, self._table, self._tables,
-                   self._theta1, TABLE_SLIPS, TABLE_SLIP_ANGLES, w.radius_m,
-                   w.slip_floor_mps, w.hold_speed_mps, w.min_load_n, *self._gains,
-                   self._load, self.sinkage_m, self._slip_state, self._acc)
+        if self._bound is None or self._bound[0] is not data:
+            # MjData's arrays keep their buffers: bind the views once per data
+            w = self.wheel
+            self._bound = (data, (data.sensordata, data.qvel, data.site_xmat,
+                                  data.xfrc_applied, self._model.geom_size, self._ids,
+                                  self._mode, self._table, self._tables, self._theta1,
+                                  TABLE_SLIPS, TABLE_SLIP_ANGLES, w.radius_m, w.slip_floor_mps,
+                                  w.hold_speed_mps, w.min_load_n, *self._gains, self._load,
+                                  self._sinkage, self._slip_state, self._acc))
+        _soil_step(*self._bound[1])
         self._steps += 1
+
+    def spin_ratio(self, spin_cmd: np.ndarray) -> float:
+        """Mean over the driven wheels (``|spin_cmd|`` above ``BRAKED_SPIN_RADPS``) of the
+        measured over the commanded spin rate (rad/s) in the last control step; 0 when no
+        wheel is driven."""
+        return _spin_ratio(self._acc[:, 2], max(self._steps, 1), spin_cmd)
 
     def _mean(self, column: int) -> np.ndarray:
         """(n,) mean of accumulator ``column`` over the physics steps since
@@ -301,6 +340,11 @@ class WheelSoil:
     def resistance_n(self) -> np.ndarray:
         """(n,) the normal stress's motion resistance per wheel (N), mean."""
         return self._mean(5)
+
+    @property
+    def sinkage_m(self) -> np.ndarray:
+        """(n,) sinkage per wheel now (m)."""
+        return self._sinkage.copy()
 
     @property
     def load_n(self) -> np.ndarray:
