@@ -39,6 +39,12 @@ class MarsTTAConfig:
     difficulty: str = "medium"
     #: draw a new terrain on every reset (else keep the current one)
     new_terrain_each_reset: bool = True
+    #: terrain pool: 0 draws every generated terrain afresh (seed from the env's RNG); K > 0
+    #: draws it from K fixed terrains, seeds ``terrain_pool_seed + k`` (the default,
+    #: 2**31, lies outside the fresh draws' [0, 2**31 - 1), so held-out evaluation on fresh
+    #: terrains never meets a training one), each built once and kept in memory
+    terrain_pool: int = 0
+    terrain_pool_seed: int = 2**31
     #: physics: heightfield resolution (m), step (s), control period (s)
     physics_resolution_m: float = 0.05
     timestep_s: float = 0.02
@@ -153,6 +159,10 @@ class MarsTTAConfig:
                              f"perception='navcam' (the ground-truth map has the true labels)")
         if self.classifier_weights is not None and self.classifier != "learned":
             raise ValueError("classifier_weights is only used with classifier='learned'")
+        for name in ("terrain_pool", "terrain_pool_seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
         for name in ("map_patch_cells", "navcam_width", "navcam_height", "render_width",
                      "render_height", "navcam_map_every", "navcam_map_px"):
             v = getattr(self, name)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import asdict
+from collections import OrderedDict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +56,18 @@ BODY_MARGIN_M = 0.15
 
 #: Terrains a reset may generate before it gives up finding a task on one.
 MAX_TERRAIN_DRAWS = 4
+
+
+@dataclass(frozen=True)
+class _World:
+    """What the env builds once per terrain: its scene, the analysed ground truth, the
+    wheel-ground layers and the task sampler (kept by the terrain pool)."""
+
+    terrain: Terrain
+    scene: Scene
+    truth: GroundTruthMap
+    labels: GridMap
+    tasks: TaskSampler
 
 
 def _euler(xmat: np.ndarray) -> tuple[float, float, float]:
@@ -157,9 +170,14 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     under each wheel.
 
     ## Reset options
-    ``terrain`` (a :class:`Terrain` or the path of a saved one), ``start`` (x, y, yaw),
+    ``terrain`` (a :class:`Terrain` or the path of a saved one), ``terrain_seed`` (the
+    generated terrain of this seed), ``start`` (x, y, yaw),
     ``goal`` (x, y), ``difficulty`` (a preset name), ``path`` ((K, 2) planned path,
-    drawn by ``rgb_array``). Unset start and goal are drawn from ``self.np_random``
+    drawn by ``rgb_array``). Without ``terrain`` or ``terrain_seed`` a reset generates a
+    terrain (each reset, or only the first with ``new_terrain_each_reset=False``): a new
+    seed from ``self.np_random``, or with ``terrain_pool=K`` one of K fixed seeds, whose
+    scene, analysis and task sampler are built once and kept (a pooled reset then costs
+    the task draw and the settling alone). Unset start and goal are drawn from ``self.np_random``
     on passable ground (cost < 1 within ``clearance_m``), joined by ground clear within
     ``corridor_clearance_m``, at a distance in ``[goal_distance_min_m,
     goal_distance_max_m]``, the start heading within 45 degrees of the goal's bearing;
@@ -220,6 +238,8 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         self._static_load = 0.0
         self.terrain: Terrain | None = None
         self._scene: Scene | None = None
+        # the terrain pool: what was built for its terrains, least recently used first
+        self._pool: OrderedDict[tuple, _World] = OrderedDict()
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self._viewer = None
         self.planned_path: np.ndarray | None = None
@@ -238,24 +258,51 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             if not isinstance(terrain, Terrain):
                 raise ValueError(f"options['terrain'] must be a Terrain or a path, "
                                  f"got {type(given).__name__}")
+            if terrain is not self.terrain or self._scene is None:
+                self._set_terrain(terrain)
+        elif options.get("terrain_seed") is not None:
+            self._generate_terrain(options, self._check_seed(options["terrain_seed"]))
         elif self.terrain is None or cfg.new_terrain_each_reset or "difficulty" in options:
-            terrain, generated = self._generate_terrain(options), True
-        else:
-            terrain = self.terrain
-        if terrain is not self.terrain or self._scene is None:
-            self._set_terrain(terrain)
+            self._generate_terrain(options)
+            generated = True
         return generated
 
-    def _generate_terrain(self, options: dict) -> Terrain:
-        cfg = self.config
-        seed = int(self.np_random.integers(0, 2**31 - 1))
-        return generate_terrain(seed, cfg.terrain_size_m, cfg.terrain_resolution_m,
-                                options.get("difficulty", cfg.difficulty))
+    @staticmethod
+    def _check_seed(seed: Any) -> int:
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise ValueError(f"options['terrain_seed'] must be an integer >= 0, got {seed!r}")
+        return int(seed)
 
-    def _set_terrain(self, terrain: Terrain) -> None:
+    def _generate_terrain(self, options: dict, seed: int | None = None) -> None:
+        """Set the generated terrain of ``seed`` (None: a new draw, or one of the terrain
+        pool's); with a pool, what was built for it is kept."""
         cfg = self.config
-        self._close_renderers()
-        self.terrain = terrain
+        difficulty = options.get("difficulty", cfg.difficulty)
+        if seed is None and cfg.terrain_pool:
+            seed = cfg.terrain_pool_seed + int(self.np_random.integers(cfg.terrain_pool))
+        elif seed is None:
+            seed = int(self.np_random.integers(0, 2**31 - 1))
+        key = None
+        if cfg.terrain_pool:
+            # everything _build_world reads
+            key = (seed, difficulty, cfg.terrain_size_m, cfg.terrain_resolution_m,
+                   cfg.cost_map_resolution_m, cfg.clearance_m, cfg.corridor_clearance_m,
+                   cfg.perception, cfg.navcam_images)
+            world = self._pool.get(key)
+            if world is not None:
+                self._pool.move_to_end(key)
+                self._set_terrain(world.terrain, world)
+                return
+        terrain = generate_terrain(seed, cfg.terrain_size_m, cfg.terrain_resolution_m,
+                                   difficulty)
+        self._set_terrain(terrain)
+        if key is not None:
+            self._pool[key] = self._world
+            while len(self._pool) > cfg.terrain_pool:
+                self._pool.popitem(last=False)
+
+    def _build_world(self, terrain: Terrain) -> _World:
+        cfg = self.config
         texture = None  # class colours: cheap, enough when nothing is rendered
         navcam = cfg.perception == "navcam"
         if self.render_mode is not None or cfg.navcam_images or navcam:
@@ -263,11 +310,28 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             fine = min(terrain.resolution, NAVCAM_TEXEL_M) if navcam else terrain.resolution
             texel = max(fine, max(terrain.size_m) / MAX_TEXTURE_SIDE)
             texture = terrain_texture(terrain, texel_size_m=texel)
-        self._scene = build_scene(terrain, self._scene_settings, texture)
-        self.model = self._scene.model
-        check_model(self.model, self.rover)
-        self.data = mujoco.MjData(self.model)
-        m = self.model
+        scene = build_scene(terrain, self._scene_settings, texture)
+        check_model(scene.model, self.rover)
+        # the ground truth, analysed once per terrain: task sampling, soil grade, and the
+        # map patch unless the rover maps with its Navcam
+        truth = GroundTruthMap(terrain, cfg.cost_map_resolution_m)
+        labels = GridMap.from_layers(terrain.resolution, terrain.origin,
+                                     **{LABEL: terrain.labels,
+                                        GROUND: self._ground_map(terrain)})
+        return _World(terrain, scene, truth, labels,
+                      TaskSampler(truth.grid, cfg.clearance_m, cfg.corridor_clearance_m))
+
+    def _set_terrain(self, terrain: Terrain, world: _World | None = None) -> None:
+        """Make ``terrain`` the episode's (``world``: what was built for it before)."""
+        cfg = self.config
+        self._close_renderers()
+        self._world = world if world is not None else self._build_world(terrain)
+        self.terrain = terrain
+        self._scene = self._world.scene
+        self._truth, self._labels = self._world.truth, self._world.labels
+        self._tasks = self._world.tasks
+        self.model = m = self._scene.model
+        self.data = mujoco.MjData(m)
         self._chassis = m.body("chassis").id
         self._wheel_bodies = np.array([m.body(f"wheel_{w}").id for w in WHEELS])
         self._drive = np.array([m.actuator(f"drive_{w}").id for w in WHEELS])
@@ -285,14 +349,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         margin = self.map_margin_m
         self._map_lo = np.array(t.origin) + margin
         self._map_hi = np.array(t.origin) + np.array(t.size_m) - margin
-        # the ground truth, analysed once per terrain: task sampling, soil grade, and the
-        # map patch unless the rover maps with its Navcam
-        self._truth = GroundTruthMap(terrain, cfg.cost_map_resolution_m)
-        self._labels = GridMap.from_layers(terrain.resolution, terrain.origin,
-                                           **{LABEL: terrain.labels,
-                                              GROUND: self._ground_map(terrain)})
-        self._tasks = TaskSampler(self._truth.grid, cfg.clearance_m, cfg.corridor_clearance_m)
-        if navcam:
+        if cfg.perception == "navcam":
             side = cfg.navcam_map_px
             oracle = "points" if cfg.classifier == "oracle" else None
             params = NavcamMapperParams(navcam=NavcamParams(side, side), oracle_labels=oracle,
@@ -323,7 +380,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
                 if not redraw_terrain or draws == MAX_TERRAIN_DRAWS:
                     raise
             draws += 1
-            self._set_terrain(self._generate_terrain(options))
+            self._generate_terrain(options)
 
     def _sample_task(self) -> Task:
         cfg = self.config

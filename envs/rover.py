@@ -35,11 +35,12 @@ MARS_GRAVITY = 3.721
 
 
 @cache
-def _wheel_layout(rover: RoverSpec) -> tuple[tuple[tuple[float, float], ...], tuple[int, ...]]:
-    """The rover's wheel (x, y) in the chassis frame (``WHEELS`` order) and the indices of
-    the steered wheels, as plain floats for the per-step command."""
-    xy = tuple((float(x), float(y)) for x, y in rover.wheel_xy())
-    return xy, tuple(WHEELS.index(w) for w in STEERED)
+def _wheel_layout(rover: RoverSpec) -> tuple[np.ndarray, list[int]]:
+    """The rover's wheel (x, y) in the chassis frame (``WHEELS`` order; read-only) and
+    the indices of the steered wheels, computed once per rover."""
+    xy = rover.wheel_xy()
+    xy.setflags(write=False)
+    return xy, [WHEELS.index(w) for w in STEERED]
 
 
 def wheel_commands(speed: float, curvature: float, rover: RoverSpec
@@ -61,15 +62,12 @@ def wheel_commands(speed: float, curvature: float, rover: RoverSpec
     if abs(curvature) < 1e-9:
         return np.zeros(len(steered)), np.full(len(xy), float(speed))
     radius = 1.0 / curvature  # centre of rotation at (0, radius) in the chassis frame
-    angle, wheel_speed = [], []
-    for x, y in xy:  # six wheels: plain floats beat numpy's per-call overhead here
-        dy = radius - y
-        a = math.atan2(x, dy)
-        if dy < 0.0:  # right-hand turns
-            a -= math.copysign(math.pi, a) if a != 0.0 else 0.0
-        angle.append(a)
-        wheel_speed.append(speed * math.hypot(x, dy) / abs(radius))
-    return np.array([angle[i] for i in steered]), np.array(wheel_speed)
+    dy = radius - xy[:, 1]
+    angle = np.arctan2(xy[:, 0], dy)
+    angle = np.where(dy < 0.0, angle - math.pi * np.sign(angle), angle)  # right-hand turns
+    dist = np.hypot(xy[:, 0], dy)
+    wheel_speed = speed * dist / abs(radius)
+    return angle[steered], wheel_speed
 
 
 def check_model(model: mujoco.MjModel, rover: RoverSpec) -> None:

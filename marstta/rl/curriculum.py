@@ -13,11 +13,13 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from marstta.core.validation import positive, unit_interval
 from marstta.envs.terrain.generation import DIFFICULTIES
 
 from .checks import positive_int
+from .tasks import TrainingTask
 
 
 @dataclass(frozen=True)
@@ -110,17 +112,31 @@ class Curriculum:
 
 
 class CurriculumWrapper(gym.Wrapper):
-    """Applies a :class:`CurriculumStage` to a ``MarsTTA-v0`` env at each reset, and draws a
-    new terrain only every ``episodes_per_terrain`` episodes (terrain generation dominates
-    the reset time; start and goal are new every episode)."""
+    """Applies a :class:`CurriculumStage` to a ``MarsTTA-v0`` env at each reset.
 
-    def __init__(self, env: gym.Env, stage: CurriculumStage, episodes_per_terrain: int = 1):
+    Without ``tasks`` the env draws its tasks (of the env's task family) with the stage's
+    preset and distances, on a new terrain only every ``episodes_per_terrain`` episodes
+    (terrain generation dominates the reset time; start and goal are new every episode).
+    With ``tasks`` (:class:`marstta.rl.tasks.TrainingTask`, drawn beforehand) each reset
+    replays one of those of the stage's preset whose start-goal distance lies in the
+    stage's range, picked uniformly (the seed of a reset seeds the pick).
+    """
+
+    def __init__(self, env: gym.Env, stage: CurriculumStage, episodes_per_terrain: int = 1,
+                 tasks: tuple[TrainingTask, ...] = ()):
         super().__init__(env)
         self.episodes_per_terrain = positive_int("episodes_per_terrain", episodes_per_terrain)
+        self.tasks = tuple(tasks)
+        self._rng = np.random.default_rng()
         self._episodes = 0
         self._stage = stage
         self._stage_changed = True
         self._apply(stage)
+
+    def stage_tasks(self, stage: CurriculumStage) -> tuple[TrainingTask, ...]:
+        """The tasks of ``stage``: its preset, start-goal distance in its range."""
+        return tuple(t for t in self.tasks if t.difficulty == stage.difficulty
+                     and stage.goal_distance_min_m <= t.distance_m <= stage.goal_distance_max_m)
 
     def set_stage(self, stage: CurriculumStage) -> None:
         """Use ``stage`` from the next reset on (a new terrain is drawn then)."""
@@ -131,6 +147,11 @@ class CurriculumWrapper(gym.Wrapper):
         self._apply(stage)
 
     def _apply(self, stage: CurriculumStage) -> None:
+        if self.tasks:
+            self._stage_pool = self.stage_tasks(stage)
+            if not self._stage_pool:
+                raise ValueError(f"no task of {len(self.tasks)} fits the stage {stage}")
+            return
         base = self.env.unwrapped
         base.config = replace(base.config, difficulty=stage.difficulty,
                               goal_distance_min_m=stage.goal_distance_min_m,
@@ -139,6 +160,12 @@ class CurriculumWrapper(gym.Wrapper):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         options = {} if options is None else dict(options)
+        if self.tasks:
+            if seed is not None:
+                self._rng = np.random.default_rng(seed)
+            task = self._stage_pool[int(self._rng.integers(len(self._stage_pool)))]
+            self._episodes += 1
+            return self.env.reset(seed=seed, options={**task.reset_options(), **options})
         if self._stage_changed or self._episodes % self.episodes_per_terrain == 0:
             options.setdefault("difficulty", self._stage.difficulty)  # forces a new terrain
             self._stage_changed = False

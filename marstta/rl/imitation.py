@@ -1,44 +1,51 @@
-"""Warm start of a PPO policy by behaviour cloning a goal-seeking controller.
+"""Warm start of a PPO policy by behaviour cloning a benchmark agent.
 
 A PPO policy that starts from random weights drives with a mean speed of zero: it dithers
 in place (no goal reached in the first 20 000 steps of the runs in ``docs/rl.md``).
-:func:`warm_start` rolls :func:`goal_seeking_action` (the ``straight`` benchmark agent's
-control law: full speed, steering ``gain * bearing / theta_ma`` clipped to [-1, 1]) in the
-training envs, with Gaussian noise on the actions it executes (not on the ones it is cloned
-on: DART, Laskey et al. 2017) so that the data also covers the states off its own track
-that the clone will drift into, then fits the policy's mean action to it by least squares
-(the log standard deviation, the exploration, is left alone) and the value head to the
-teacher's discounted returns, so that PPO's first advantages come from a critic that knows
-the policy rather than from random weights, which would drag the cloned policy off. PPO then
-improves on it with the map patch, which the controller ignores. The teacher's steps update the
-``VecNormalize`` statistics but are not counted in the model's timesteps.
+:func:`collect_demonstrations` rolls a teacher, any agent of :mod:`marstta.nav.agents`
+(``hybrid_gep``, the TTA-GEP planner, or ``straight``, the goal-seeking controller), in
+training envs, with Gaussian noise on the actions it executes (not on the ones it is
+cloned on: DART, Laskey et al. 2017) so that the data also covers the states off its own
+track that the clone will drift into; a planner teacher replans from wherever the noise
+put the rover. :func:`warm_start` then fits the policy's mean action to the teacher's by
+least squares (the log standard deviation, the exploration, is left alone) and the value
+head to the teacher's discounted returns, so that PPO's first advantages come from a
+critic that knows the policy rather than from random weights, which would drag the
+cloned policy off. The teacher's steps update the ``VecNormalize`` statistics but are not
+counted in the model's timesteps.
 """
 
 from __future__ import annotations
 
 import math
+import multiprocessing
+from collections.abc import Callable
+from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import PPO
-from stable_baselines3.common.vec_env import VecNormalize
 
-from marstta.core.rover import RoverSpec
 from marstta.core.validation import non_negative
-from marstta.nav.agents import steer_toward
+from marstta.nav.agents import make_agent
 
 from .checks import positive_int
 
 
-def goal_seeking_action(goal: np.ndarray, rover: RoverSpec | None = None,
-                        gain: float = 2.0) -> np.ndarray:
-    """Actions (B, 2) for goal observations (B, 3: forward, left, distance; m): speed 1,
-    steering toward the goal's bearing within ``rover``'s steering limit (default: the
-    default rover)."""
-    g = np.asarray(goal, np.float64).reshape(-1, 3)
-    bearing = np.arctan2(g[:, 1], g[:, 0])
-    steer = steer_toward(bearing, RoverSpec() if rover is None else rover, gain)
-    return np.stack([np.ones_like(steer), steer], axis=1).astype(np.float32)
+@dataclass(frozen=True)
+class Demonstrations:
+    """A teacher's steps, in order: raw observations (dict of (n, ...) arrays), its
+    noise-free actions (n, 2), the env's rewards (n,) and episode ends (n,: the episode
+    ended after this step)."""
+
+    obs: dict[str, np.ndarray]
+    actions: np.ndarray
+    rewards: np.ndarray
+    dones: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.actions)
 
 
 def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> np.ndarray:
@@ -52,34 +59,60 @@ def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> 
     return out
 
 
-def teacher_rollouts(venv: VecNormalize, n_steps: int, gamma: float, noise_std: float = 0.0,
-                     rng: np.random.Generator | None = None
-                     ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
-    """Drive ``venv`` with :func:`goal_seeking_action` plus Gaussian noise of ``noise_std``
-    (clipped to [-1, 1]; ``rng`` draws it) for ``n_steps`` steps of each env.
-
-    Returns the raw (unnormalised) observations, a dict of (n_steps * n_envs, ...) arrays,
-    the teacher's noise-free actions (n_steps * n_envs, 2) and the discounted returns of ``venv``'s
-    (normalised) rewards (n_steps * n_envs,), all in time-major order.
-    """
+def demonstrations(make_env: Callable[[], gym.Env], teacher: str, n_steps: int,
+                   noise_std: float = 0.0, seed: int = 0) -> Demonstrations:
+    """Roll the agent ``teacher`` for ``n_steps`` steps in ``make_env()`` (episodes in
+    turn, the first reset with ``seed``), executing its actions plus Gaussian noise of
+    ``noise_std`` (clipped to [-1, 1]; drawn from ``seed``). An episode the teacher gives
+    up on (``no_path``) ends there."""
     n_steps = positive_int("n_steps", n_steps)
     non_negative("noise_std", noise_std)
-    rng = np.random.default_rng(0) if rng is None else rng
-    venv.reset()
-    rover = venv.get_attr("rover")[0]
+    rng = np.random.default_rng(seed)
+    env = make_env()
     observations, actions, rewards, dones = [], [], [], []
-    for _ in range(n_steps):
-        raw = venv.get_original_obs()
-        action = goal_seeking_action(raw["goal"], rover)
-        noisy = np.clip(action + noise_std * rng.standard_normal(action.shape), -1.0, 1.0)
-        _, reward, done, _ = venv.step(noisy.astype(np.float32))
-        observations.append(raw)
-        actions.append(action)
-        rewards.append(reward)
-        dones.append(done)
-    obs = {k: np.concatenate([o[k] for o in observations]) for k in observations[0]}
-    returns = discounted_returns(np.array(rewards), np.array(dones, np.float64), gamma)
-    return obs, np.concatenate(actions), returns.reshape(-1)
+    try:
+        obs, info = env.reset(seed=seed)
+        agent = make_agent(teacher)
+        agent.reset(env, obs, info)
+        while len(actions) < n_steps:
+            action = np.asarray(agent.act(obs, info), np.float32)
+            noisy = np.clip(action + noise_std * rng.standard_normal(2), -1.0, 1.0)
+            observations.append({k: np.array(v) for k, v in obs.items()})
+            obs, reward, terminated, truncated, info = env.step(noisy.astype(np.float32))
+            actions.append(action)
+            rewards.append(float(reward))
+            done = terminated or truncated or agent.gave_up
+            dones.append(done)
+            if done:
+                obs, info = env.reset()
+                agent = make_agent(teacher)
+                agent.reset(env, obs, info)
+    finally:
+        env.close()
+    return Demonstrations({k: np.stack([o[k] for o in observations]) for k in observations[0]},
+                          np.array(actions), np.array(rewards), np.array(dones, bool))
+
+
+def _demonstrations(args: tuple) -> Demonstrations:
+    return demonstrations(*args)
+
+
+def collect_demonstrations(make_env: Callable[[], gym.Env], teacher: str, n_steps: int,
+                           noise_std: float = 0.0, seed: int = 0, workers: int = 1
+                           ) -> Demonstrations:
+    """:func:`demonstrations` split over ``workers`` processes (``make_env`` picklable),
+    worker ``i`` seeded ``seed + i``; their steps one after another."""
+    workers = positive_int("workers", workers)
+    share = -(-positive_int("n_steps", n_steps) // workers)
+    jobs = [(make_env, teacher, share, noise_std, seed + i) for i in range(workers)]
+    if workers == 1:
+        parts = [_demonstrations(jobs[0])]
+    else:
+        with multiprocessing.get_context("spawn").Pool(workers) as pool:
+            parts = pool.map(_demonstrations, jobs)
+    return Demonstrations({k: np.concatenate([p.obs[k] for p in parts]) for k in parts[0].obs},
+                          *(np.concatenate([getattr(p, f) for p in parts])
+                            for f in ("actions", "rewards", "dones")))
 
 
 def clone(model: PPO, obs: dict[str, np.ndarray], actions: np.ndarray, returns: np.ndarray,
@@ -112,13 +145,19 @@ def clone(model: PPO, obs: dict[str, np.ndarray], actions: np.ndarray, returns: 
     return float(np.mean(losses))
 
 
-def warm_start(model: PPO, n_steps: int, epochs: int, noise_std: float = 0.0) -> float:
-    """Roll the teacher for ``n_steps`` steps per env in ``model``'s (VecNormalize) env, then
-    :func:`clone` it (actions and values); ``noise_std``: the teacher's action noise;
-    returns the mean action's final squared error."""
+def warm_start(model: PPO, demos: Demonstrations, epochs: int) -> float:
+    """Feed ``demos``' observations to ``model``'s ``VecNormalize`` statistics, then
+    :func:`clone` them (actions, and values: the discounted returns scaled as the
+    normalised rewards are); returns the mean action's final squared error."""
     venv = model.get_vec_normalize_env()
     if venv is None:
         raise ValueError("warm_start needs a model trained under VecNormalize")
-    raw, actions, returns = teacher_rollouts(venv, n_steps, model.gamma, noise_std,
-                                             np.random.default_rng(model.seed))
-    return clone(model, venv.normalize_obs(raw), actions, returns, epochs, model.batch_size)
+    for key in venv.norm_obs_keys:
+        venv.obs_rms[key].update(demos.obs[key])
+    returns = discounted_returns(demos.rewards[:, None], demos.dones[:, None].astype(float),
+                                 model.gamma)[:, 0]
+    if venv.norm_reward:
+        venv.ret_rms.update(returns)
+        returns = returns / np.sqrt(venv.ret_rms.var + venv.epsilon)
+    return clone(model, venv.normalize_obs(demos.obs), demos.actions, returns, epochs,
+                 model.batch_size)

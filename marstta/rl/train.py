@@ -43,6 +43,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 import marstta  # noqa: F401  (registers MarsTTA-v0 in the worker processes too)
 from marstta.core.validation import non_negative, positive
 from marstta.envs.config import MarsTTAConfig
+from marstta.nav.agents import available_agents
 
 from .checks import positive_int
 from .curriculum import (
@@ -52,10 +53,11 @@ from .curriculum import (
     CurriculumWrapper,
     SeedCycleWrapper,
 )
-from .imitation import warm_start
+from .imitation import collect_demonstrations, warm_start
 from .policy import MarsTTAExtractor
 from .policy_io import export_policy
 from .shaping import GoalShapingWrapper, ShapingParams
+from .tasks import TrainingTask, draw_tasks, load_tasks, save_tasks
 
 #: Episode statistics Monitor records (besides return and length).
 INFO_KEYWORDS = ("collisions", "rolled_over", "entrapped", "is_success")
@@ -79,6 +81,11 @@ class TrainConfig:
     terrain_size_m: float = 24.0
     max_episode_steps: int = 400
     episodes_per_terrain: int = 4
+    #: ``crossing`` training tasks (:mod:`marstta.rl.tasks`): this many terrains of each
+    #: curriculum preset, ``tasks_per_terrain`` tasks each, drawn once into
+    #: ``out_dir/tasks.json`` (0: the env draws ``any`` tasks at every reset instead)
+    crossing_terrains: int = 0
+    tasks_per_terrain: int = 16
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     curriculum: CurriculumParams = field(default_factory=CurriculumParams)
     #: training-only reward shaping (:mod:`marstta.rl.shaping`)
@@ -91,9 +98,11 @@ class TrainConfig:
     checkpoint_every_s: float = 300.0
     #: stop (with a final checkpoint) once the run's wall time, resumes included, passes this
     max_wall_time_s: float | None = None
-    #: PPO only: behaviour-clone the goal-seeking controller first (:mod:`marstta.rl.imitation`)
-    #: on this many env steps (all envs together; 0: start from random weights), for epochs,
-    #: with this Gaussian noise on the teacher's executed actions
+    #: PPO only: behaviour-clone the agent ``warm_start_teacher`` first
+    #: (:mod:`marstta.rl.imitation`) on this many env steps (all envs together; 0: start
+    #: from random weights), for epochs, with this Gaussian noise on the teacher's
+    #: executed actions
+    warm_start_teacher: str = "straight"
     warm_start_steps: int = 10_000
     warm_start_epochs: int = 10
     warm_start_noise: float = 0.3
@@ -119,6 +128,7 @@ class TrainConfig:
             raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {self.algo!r}")
         for name in ("total_timesteps", "n_envs", "torch_threads", "max_episode_steps",
                      "episodes_per_terrain", "eval_max_episode_steps", "eval_every_steps",
+                     "tasks_per_terrain",
                      "batch_size", "n_steps", "n_epochs", "buffer_size", "warm_start_epochs"):
             positive_int(name, getattr(self, name))
         for name in ("terrain_size_m", "checkpoint_every_s", "learning_rate", "gamma",
@@ -136,8 +146,15 @@ class TrainConfig:
         if isinstance(self.warm_start_steps, bool) or not isinstance(self.warm_start_steps, int) \
                 or self.warm_start_steps < 0:
             raise ValueError(f"warm_start_steps must be an int >= 0, got {self.warm_start_steps!r}")
+        if self.warm_start_teacher not in available_agents():
+            raise ValueError(f"warm_start_teacher must be an agent of "
+                             f"{available_agents()}, got {self.warm_start_teacher!r}")
         if self.warm_start_steps and self.algo != "ppo":
             raise ValueError("warm_start_steps needs algo='ppo'")
+        if isinstance(self.crossing_terrains, bool) or not isinstance(self.crossing_terrains, int) \
+                or self.crossing_terrains < 0:
+            raise ValueError(f"crossing_terrains must be an int >= 0, "
+                             f"got {self.crossing_terrains!r}")
         if self.max_wall_time_s is not None:
             positive("max_wall_time_s", self.max_wall_time_s)
         unknown = sorted(set(self.env_kwargs) - {f.name for f in fields(MarsTTAConfig)})
@@ -149,25 +166,32 @@ class TrainConfig:
         return asdict(self)
 
 
-def _base_env(config: TrainConfig, stage: CurriculumStage, max_steps: int) -> gym.Env:
+def _base_env(config: TrainConfig, stage: CurriculumStage, max_steps: int,
+              **extra: Any) -> gym.Env:
     kwargs = {"terrain_size_m": config.terrain_size_m, **config.env_kwargs,
               "difficulty": stage.difficulty, "goal_distance_min_m": stage.goal_distance_min_m,
-              "goal_distance_max_m": stage.goal_distance_max_m}
+              "goal_distance_max_m": stage.goal_distance_max_m, **extra}
+    if config.crossing_terrains:
+        kwargs["task_family"] = "crossing"
     return gym.make("MarsTTA-v0", max_episode_steps=max_steps, **kwargs)
 
 
 def make_train_env(config: TrainConfig, stage: CurriculumStage, monitor_path: str | None,
-                   resume: bool = False) -> gym.Env:
+                   resume: bool = False, tasks: tuple[TrainingTask, ...] = ()) -> gym.Env:
     """One training env: ``Monitor(GoalShapingWrapper(CurriculumWrapper(MarsTTA-v0)))``
-    (picklable factory; the monitored return is the shaped one)."""
-    env = CurriculumWrapper(_base_env(config, stage, config.max_episode_steps), stage,
-                            config.episodes_per_terrain)
+    (picklable factory; the monitored return is the shaped one); with ``tasks`` it replays
+    them, their terrains kept in the env's terrain pool."""
+    pool = len({t.terrain_seed for t in tasks})
+    extra = {"terrain_pool": pool} if pool else {}
+    env = CurriculumWrapper(_base_env(config, stage, config.max_episode_steps, **extra), stage,
+                            config.episodes_per_terrain, tasks)
     env = GoalShapingWrapper(env, config.shaping)
     return Monitor(env, monitor_path, info_keywords=INFO_KEYWORDS, override_existing=not resume)
 
 
 def make_eval_env(config: TrainConfig) -> gym.Env:
-    """The held-out evaluation env: ``Monitor(SeedCycleWrapper(MarsTTA-v0))``."""
+    """The held-out evaluation env: ``Monitor(SeedCycleWrapper(MarsTTA-v0))``, fresh
+    terrains (``crossing`` tasks when training on them)."""
     env = _base_env(config, config.eval_stage, config.eval_max_episode_steps)
     return Monitor(SeedCycleWrapper(env, tuple(config.eval_seeds)), info_keywords=INFO_KEYWORDS)
 
@@ -280,6 +304,22 @@ def _new_model(config: TrainConfig, venv: VecEnv) -> BaseAlgorithm:
                **common)
 
 
+def training_tasks(config: TrainConfig, path: Path) -> tuple[TrainingTask, ...]:
+    """The run's ``crossing`` training tasks: read from ``path``, else drawn (on
+    ``crossing_terrains`` terrains of each curriculum preset) and written there; none
+    when ``crossing_terrains`` is 0."""
+    if not config.crossing_terrains:
+        return ()
+    if path.is_file():
+        return tuple(load_tasks(path)[0])
+    kwargs = {"terrain_size_m": config.terrain_size_m, **config.env_kwargs}
+    difficulties = tuple(dict.fromkeys(s.difficulty for s in config.curriculum.stages))
+    tasks = draw_tasks(difficulties, config.crossing_terrains, config.tasks_per_terrain,
+                       config.seed, kwargs)
+    save_tasks(tasks, path, kwargs)
+    return tuple(tasks)
+
+
 def _logger_formats() -> list[str]:
     formats = ["stdout", "csv"]
     if importlib.util.find_spec("tensorboard") is not None:
@@ -305,8 +345,9 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
     torch.set_num_threads(config.torch_threads)
     curriculum = Curriculum(config.curriculum, int(state.get("curriculum_stage", 0)))
     (out / "logs").mkdir(exist_ok=True)
+    tasks = training_tasks(config, out / "tasks.json")
     factories = [functools.partial(make_train_env, config, curriculum.stage,
-                                   str(out / "logs" / f"monitor_{i}"), resuming)
+                                   str(out / "logs" / f"monitor_{i}"), resuming, tasks)
                  for i in range(config.n_envs)]
     venv: VecEnv = SubprocVecEnv(factories) if config.subprocess else DummyVecEnv(factories)
     eval_venv = VecNormalize(DummyVecEnv([functools.partial(make_eval_env, config)]),
@@ -320,9 +361,14 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
             venv = VecNormalize(venv, gamma=config.gamma, norm_obs_keys=list(NORM_OBS_KEYS))
             model = _new_model(config, venv)
             if config.warm_start_steps:
-                mse = warm_start(model, -(-config.warm_start_steps // config.n_envs),
-                                 config.warm_start_epochs, config.warm_start_noise)
-                print(f"warm start: mean action fit to the goal-seeking controller, mse {mse:.4f}")
+                demos = collect_demonstrations(
+                    functools.partial(make_train_env, config, curriculum.stage, None, False,
+                                      tasks),
+                    config.warm_start_teacher, config.warm_start_steps, config.warm_start_noise,
+                    config.seed, workers=config.n_envs if config.subprocess else 1)
+                mse = warm_start(model, demos, config.warm_start_epochs)
+                print(f"warm start: mean action fit to {config.warm_start_teacher} on "
+                      f"{len(demos)} steps, mse {mse:.4f}")
         model.set_logger(configure(str(out / "logs" / f"run_{model.num_timesteps}"),
                                    _logger_formats()))
         meta = {"algo": config.algo, "seed": config.seed, **(metadata or {})}

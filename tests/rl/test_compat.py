@@ -8,7 +8,6 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-import pytest
 from rl_helpers import SMALL_ENV
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -32,8 +31,10 @@ def test_zoo_hyperparameters_build_and_step_a_ppo():
     venv.close()
 
 
-def test_zoo_trains_when_installed(tmp_path):
-    pytest.importorskip("rl_zoo3.train")
+def test_zoo_trains(tmp_path):
+    # rl_zoo3 is in the test extra: a missing package fails here instead of skipping
+    import rl_zoo3.train  # noqa: F401
+
     cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "MarsTTA-v0",
            "--gym-packages", "marstta", "--conf-file", "marstta.rl.zoo_hyperparams",
            "-n", "128", "--eval-freq", "-1", "--log-folder", str(tmp_path),
@@ -58,8 +59,7 @@ def test_rllib_env_creator_flattens_the_observation():
 
 
 def test_rllib_ppo_runs_one_iteration():
-    pytest.importorskip("ray.rllib.algorithms.ppo")  # needs ray[rllib]'s extra packages
-    from marstta.rl.rllib_example import run_example
+    from marstta.rl.rllib_example import run_example  # ray[rllib] is in the test extra
 
     result = run_example(iterations=1, batch_size=64,
                          env_config={**SMALL_ENV, "max_episode_steps": 50})
