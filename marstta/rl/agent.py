@@ -10,6 +10,7 @@ import numpy as np
 import torch
 
 from marstta.assets import asset_path
+from marstta.envs.map_lookup import MapPatch
 from marstta.envs.perception import PERCEPTIONS
 
 from .checks import positive_int
@@ -29,6 +30,9 @@ class PolicyAgent:
     ``torch_threads``: torch's intra-op threads for this process (one forward pass is too
     small to share; extra threads only contend on a busy machine); None leaves them.
     ``perception``: the map the env must perceive (its ``local_map`` is cut from it).
+    When the env's map patch (``map_patch_cells``, ``map_patch_resolution_m``) is not the
+    one the policy was trained on, the agent cuts the policy's own patch from the map the
+    env perceives, as the env would.
     """
 
     def __init__(self, path: str | Path, deterministic: bool = True,
@@ -36,16 +40,23 @@ class PolicyAgent:
         if torch_threads is not None:
             torch.set_num_threads(positive_int("torch_threads", torch_threads))
         self.policy, self.normalizer, self.metadata = load_policy(path)
+        self._patch_spec = (self.metadata.pop("map_patch_cells"),
+                            self.metadata.pop("map_patch_resolution_m"))
+        self._patch: MapPatch | None = None
+        self._env: Any = None
         self.deterministic = bool(deterministic)
         self.perception = perception
         self.gave_up = False
         self._inference_s = 0.0
 
     def reset(self, env: Any, obs: dict, info: dict) -> None:
-        seen = env.unwrapped.config.perception
-        if seen != self.perception:
+        cfg = env.unwrapped.config
+        if cfg.perception != self.perception:
             raise ValueError(f"a {self.perception!r} policy agent needs the env's perception "
-                             f"to be {self.perception!r}, got {seen!r}")
+                             f"to be {self.perception!r}, got {cfg.perception!r}")
+        same = (cfg.map_patch_cells, cfg.map_patch_resolution_m) == self._patch_spec
+        self._patch = None if same else MapPatch(*self._patch_spec)
+        self._env = env.unwrapped
         self._inference_s = 0.0
 
     def act(self, obs: dict, info: dict) -> np.ndarray:
@@ -53,7 +64,13 @@ class PolicyAgent:
         missing = [k for k in _POLICY_KEYS if k not in obs]
         if missing:
             raise ValueError(f"observation lacks {missing}")
-        x = self.normalizer({k: np.asarray(obs[k], np.float32) for k in _POLICY_KEYS})
+        obs = {k: np.asarray(obs[k], np.float32) for k in _POLICY_KEYS}
+        if self._patch is not None:
+            base = self._env
+            x, y, yaw = base.rover_pose()
+            obs["local_map"] = self._patch.cut(base.perception.grid, x, y, yaw,
+                                               base.ground_truth.grid)
+        x = self.normalizer(obs)
         if not all(np.isfinite(v).all() for v in x.values()):
             raise ValueError("observation has non-finite values")
         with torch.no_grad():

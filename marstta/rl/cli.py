@@ -66,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
     for key in ("eval_seeds", "pi_layers", "vf_layers"):
         if key in overrides:
             overrides[key] = tuple(overrides[key])
+    if "eval_stage" in overrides:  # one stage, written as in --stages
+        (overrides["eval_stage"],) = parse_stages(str(overrides["eval_stage"]))
     config = TrainConfig(
         algo=args.algo, total_timesteps=args.timesteps, seed=args.seed, n_envs=args.n_envs,
         subprocess=not args.dummy, checkpoint_every_s=args.checkpoint_every,

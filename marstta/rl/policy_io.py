@@ -11,6 +11,7 @@ key                content
 ``net_arch``       the policy's ``net_arch`` (dict of lists of layer widths)
 ``extractor``      :class:`~marstta.rl.policy.MarsTTAExtractor` keyword arguments
 ``map_patch_cells``  N of the (2, N, N) map patch
+``map_patch_resolution_m``  its cell size (m)
 ``obs_norm``       ``{"clip_obs", "epsilon", "keys": {key: {"mean", "var"}}}``: the
                    ``VecNormalize`` statistics, applied by :class:`ObsNormalizer`
 ``state_dict``     the policy's ``state_dict``
@@ -36,13 +37,15 @@ from marstta.core.validation import positive
 
 from .policy import GOAL_SIZE, MAP_CHANNELS, STATE_SIZE, MarsTTAExtractor
 
-FORMAT = "marstta-policy/2"  # 2: the goal is read raw, as its bearing (policy.goal_features)
+FORMAT = "marstta-policy/3"  # 3: the map patch's cell size is stored
+#: Older formats still read, and the patch cell size their policies were trained on (m).
+LEGACY_FORMATS = {"marstta-policy/2": 0.15}
 _POLICY_CLASSES: dict[str, type[BasePolicy]] = {
     "ppo": MultiInputActorCriticPolicy,
     "sac": SACMultiInputPolicy,
 }
-_KEYS = ("format", "algo", "net_arch", "extractor", "map_patch_cells", "obs_norm",
-         "state_dict", "metadata")
+_KEYS = ("format", "algo", "net_arch", "extractor", "map_patch_cells",
+         "map_patch_resolution_m", "obs_norm", "state_dict", "metadata")
 
 
 def observation_space(map_patch_cells: int) -> spaces.Dict:
@@ -97,8 +100,10 @@ def _algo_name(model: BaseAlgorithm) -> str:
 
 
 def export_policy(model: BaseAlgorithm, vec_normalize: VecNormalize | None, path: str | Path,
-                  metadata: dict[str, Any] | None = None) -> Path:
-    """Write ``model``'s policy and ``vec_normalize``'s observation statistics to ``path``."""
+                  map_patch_resolution_m: float, metadata: dict[str, Any] | None = None
+                  ) -> Path:
+    """Write ``model``'s policy and ``vec_normalize``'s observation statistics to ``path``;
+    ``map_patch_resolution_m`` the cell size (m) of the map patch it was trained on."""
     algo = _algo_name(model)
     policy = model.policy
     extractor = policy.features_extractor if algo == "ppo" else policy.actor.features_extractor
@@ -121,6 +126,8 @@ def export_policy(model: BaseAlgorithm, vec_normalize: VecNormalize | None, path
                       "elevation_clip_m": extractor.elevation_clip_m,
                       "distance_scale_m": extractor.distance_scale_m},
         "map_patch_cells": int(policy.observation_space["local_map"].shape[1]),
+        "map_patch_resolution_m": float(positive("map_patch_resolution_m",
+                                                 map_patch_resolution_m)),
         "obs_norm": norm,
         "state_dict": {k: v.detach().cpu().clone() for k, v in policy.state_dict().items()},
         "metadata": dict(metadata or {}),
@@ -134,7 +141,9 @@ def export_policy(model: BaseAlgorithm, vec_normalize: VecNormalize | None, path
 
 
 def load_policy(path: str | Path) -> tuple[BasePolicy, ObsNormalizer, dict[str, Any]]:
-    """The policy, its observation normaliser and its metadata from an exported ``path``.
+    """The policy, its observation normaliser and its metadata from an exported ``path``;
+    the metadata also holds the map patch it reads (``map_patch_cells`` and
+    ``map_patch_resolution_m``).
 
     Raises ValueError naming the file when it is not a readable policy of this format.
     """
@@ -145,8 +154,11 @@ def load_policy(path: str | Path) -> tuple[BasePolicy, ObsNormalizer, dict[str, 
         blob = torch.load(path, map_location="cpu", weights_only=True)
     except (pickle.UnpicklingError, RuntimeError, EOFError, OSError) as err:
         raise ValueError(f"{path} is not a readable policy file: {err}") from err
-    if not isinstance(blob, dict) or blob.get("format") != FORMAT:
+    if not isinstance(blob, dict) or (blob.get("format") != FORMAT
+                                      and blob.get("format") not in LEGACY_FORMATS):
         raise ValueError(f"{path} is not a {FORMAT} file")
+    if blob["format"] in LEGACY_FORMATS:
+        blob = {"map_patch_resolution_m": LEGACY_FORMATS[blob["format"]], **blob}
     missing = [k for k in _KEYS if k not in blob]
     if missing:
         raise ValueError(f"{path} lacks {missing}")
@@ -166,4 +178,6 @@ def load_policy(path: str | Path) -> tuple[BasePolicy, ObsNormalizer, dict[str, 
     except (KeyError, TypeError, AttributeError, RuntimeError, ValueError) as err:
         raise ValueError(f"{path}: corrupt policy file ({type(err).__name__}: {err})") from err
     policy.set_training_mode(False)
-    return policy, normalizer, dict(blob["metadata"])
+    patch = {"map_patch_cells": int(blob["map_patch_cells"]),
+             "map_patch_resolution_m": float(blob["map_patch_resolution_m"])}
+    return policy, normalizer, {**blob["metadata"], **patch}

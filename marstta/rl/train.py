@@ -16,6 +16,8 @@ Folder ``out_dir`` after (or during) a run::
     checkpoints/state.json      timesteps, wall time, curriculum stage
     checkpoints/policy.pt       the latest policy, exported (:mod:`marstta.rl.policy_io`)
     best/policy.pt              the policy with the best mean eval reward so far
+    warm_start/policy.pt        the behaviour clone before PPO (when warm-started)
+    tasks.json                  the crossing training tasks (``crossing_terrains`` > 0)
     eval/evaluations.npz        EvalCallback's log (rewards, lengths, successes)
     logs/run_<T>/progress.csv   training curves, one folder per (re)start at timestep T
     logs/monitor_<i>.monitor.csv  per-episode returns, collisions, roll-overs, entrapments
@@ -220,8 +222,9 @@ class Checkpointer:
     """Saves what a resume and the agent need into ``out_dir/checkpoints``."""
 
     def __init__(self, out_dir: Path, curriculum: Curriculum, wall_before_s: float,
-                 metadata: dict[str, Any]) -> None:
+                 metadata: dict[str, Any], map_patch_resolution_m: float) -> None:
         self.folder = out_dir / "checkpoints"
+        self.map_patch_resolution_m = map_patch_resolution_m
         self.best = out_dir / "best" / "policy.pt"
         self.curriculum = curriculum
         self.wall_before_s = wall_before_s
@@ -242,12 +245,14 @@ class Checkpointer:
         vec_norm = model.get_vec_normalize_env()
         vec_norm.save(str(self.folder / "vecnormalize.pkl"))
         meta = self._metadata(model)
-        export_policy(model, vec_norm, self.folder / "policy.pt", meta)
+        export_policy(model, vec_norm, self.folder / "policy.pt", self.map_patch_resolution_m,
+                      meta)
         (self.folder / "state.json").write_text(json.dumps(meta, indent=1))
 
     def save_best(self, model: BaseAlgorithm, mean_reward: float) -> None:
         meta = {**self._metadata(model), "eval_mean_reward": float(mean_reward)}
-        export_policy(model, model.get_vec_normalize_env(), self.best, meta)
+        export_policy(model, model.get_vec_normalize_env(), self.best,
+                      self.map_patch_resolution_m, meta)
 
 
 class TimedCheckpoint(BaseCallback):
@@ -352,6 +357,7 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
     venv: VecEnv = SubprocVecEnv(factories) if config.subprocess else DummyVecEnv(factories)
     eval_venv = VecNormalize(DummyVecEnv([functools.partial(make_eval_env, config)]),
                              training=False, norm_reward=False, norm_obs_keys=list(NORM_OBS_KEYS))
+    patch_m = MarsTTAConfig.with_overrides(**config.env_kwargs).map_patch_resolution_m
     try:
         algo = ALGOS[config.algo]
         if resuming:
@@ -369,6 +375,11 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
                 mse = warm_start(model, demos, config.warm_start_epochs)
                 print(f"warm start: mean action fit to {config.warm_start_teacher} on "
                       f"{len(demos)} steps, mse {mse:.4f}")
+                # the warm start alone, to score beside the trained policy
+                export_policy(model, venv, out / "warm_start" / "policy.pt", patch_m,
+                              {"algo": config.algo, "seed": config.seed, "warm_start": True,
+                               "teacher": config.warm_start_teacher, "steps": len(demos),
+                               **(metadata or {})})
         model.set_logger(configure(str(out / "logs" / f"run_{model.num_timesteps}"),
                                    _logger_formats()))
         meta = {"algo": config.algo, "seed": config.seed, **(metadata or {})}
@@ -377,7 +388,8 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
             meta["command"] = state["command"] if new is None else f"{state['command']} && {new}"
         setup_s = time.perf_counter() - t_start  # env start-up and the warm start count too
         checkpointer = Checkpointer(out, curriculum,
-                                    float(state.get("wall_time_s", 0.0)) + setup_s, meta)
+                                    float(state.get("wall_time_s", 0.0)) + setup_s, meta,
+                                    patch_m)
         eval_cb = EvalCallback(eval_venv, callback_on_new_best=ExportBest(checkpointer),
                                n_eval_episodes=len(config.eval_seeds),
                                eval_freq=max(1, config.eval_every_steps // config.n_envs),

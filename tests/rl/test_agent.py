@@ -45,7 +45,8 @@ def untrained(tmp_path_factory):
         venv.obs_rms[key].var = rng.uniform(0.5, 3.0, size=size)
     model = PPO("MultiInputPolicy", venv, n_steps=64, seed=0, device="cpu",
                 policy_kwargs={"features_extractor_class": MarsTTAExtractor})
-    path = export_policy(model, venv, tmp_path_factory.mktemp("pol") / "p.pt", {"note": "x"})
+    path = export_policy(model, venv, tmp_path_factory.mktemp("pol") / "p.pt", 0.15,
+                         {"note": "x"})
     yield model, venv, path
     venv.close()
 
@@ -131,3 +132,25 @@ def test_shipped_policy_loads_and_drives_an_episode():
     assert result["outcome"] in {"success", "rolled_over", "entrapped", "timeout", "left_map"}
     assert 1 <= result["steps"] <= 100 and result["path_length_m"] > 0.0
     assert result["planning_time_s"] > 0.0 and result["replans"] == 0
+
+
+def test_agent_cuts_its_own_patch_when_the_env_cuts_another(untrained, tmp_path):
+    """A policy trained on 0.3 m cells, in an env that cuts 0.15 m cells, acts as it does
+    in an env that cuts its 0.3 m cells."""
+    model, venv, _ = untrained
+    path = export_policy(model, venv, tmp_path / "coarse.pt", 0.3)
+    agent = make_ppo_agent(path=path)
+    env = gym.make("MarsTTA-v0", **SMALL_ENV)
+    coarse = gym.make("MarsTTA-v0", map_patch_resolution_m=0.3, **SMALL_ENV)
+    obs, info = env.reset(seed=2)
+    obs_coarse, _ = coarse.reset(seed=2)
+    assert not np.array_equal(obs["local_map"], obs_coarse["local_map"])
+    agent.reset(env, obs, info)
+    for _ in range(5):
+        expected, _ = model.predict(venv.normalize_obs(obs_coarse), deterministic=True)
+        action = agent.act(obs, info)
+        np.testing.assert_allclose(action, expected, atol=1e-6)
+        obs, _, _, _, info = env.step(action)
+        obs_coarse, *_ = coarse.step(action)
+    env.close()
+    coarse.close()
