@@ -9,11 +9,19 @@ other code are refused):
 
     marstta bench --suite v1 --split test --suite-seeds 4 --perception navcam \\
         --classifier learned --workers 2 --out results/v1_navcam \\
-        --agents hybrid_gep,astar_gep,hybrid_geom,astar_geom,straight,ppo
+        --agents hybrid_gep,astar_gep,hybrid_geom,astar_geom,straight
     marstta bench --suite v1 --split test --suite-seeds 10 --workers 2 \\
         --out results/v1_truth \\
-        --agents hybrid_gep,hybrid_gep_fwd,astar_gep,hybrid_geom,astar_geom,straight,ppo
+        --agents hybrid_gep,hybrid_gep_fwd,astar_gep,hybrid_geom,astar_geom,straight
+    marstta bench --suite v1 --split test --suite-seeds 10 --workers 2 \\
+        --out results/v1_rl --agents ppo,ppo_bc,straight,hybrid_gep
+    marstta bench --suite v1 --split test --suite-seeds 3 --perception navcam \\
+        --classifier learned --workers 2 --out results/v1_rl_navcam \\
+        --agents ppo,ppo_bc,straight,hybrid_gep
     python scripts/results_report.py
+
+The RL agents (the shipped policy and its warm start) are scored in their own runs, so that
+a new policy needs only those: their records in the planners' folders are left out.
 """
 
 from __future__ import annotations
@@ -35,6 +43,7 @@ from marstta.bench.results import (
     perception_cost,
     rate_text,
     replan_table,
+    rl_targets,
     scope,
     table4,
     targets_table,
@@ -43,7 +52,7 @@ from marstta.bench.runner import load_results
 from marstta.bench.stats import aggregate
 from marstta.envs import DIFFICULTIES, Terrain
 from marstta.envs.soils import MARS_SOIL, SAND_KINDS
-from marstta.rl.agent import SHIPPED_POLICY
+from marstta.rl.agent import SHIPPED_POLICY, SHIPPED_WARM_START
 from marstta.rl.policy_io import load_policy
 from marstta.tta import TerrainClass, TTAParams, gep_cost, terrain_features
 
@@ -82,19 +91,33 @@ def ablation() -> str:
             + "\n".join(rows) + "\n")
 
 
-def rl_note(truth: list[dict]) -> str:
-    """The RL baseline: its training, read from the shipped policy, and its score."""
+def rl_note(rl: list[dict], rl_navcam: list[dict]) -> list[str]:
+    """The RL baseline: its training, read from the shipped policy, its score beside the
+    warm start alone, straight-to-goal and the TTA-GEP planner, and its targets."""
     _, _, meta = load_policy(asset_path(SHIPPED_POLICY))
-    ppo, straight = of(truth, "ppo"), of(truth, "straight")
-    if not ppo:
-        return "(not run)"
-    return (f"The shipped PPO policy (`assets/ppo_marstta.pt`, `docs/rl.md`: a behaviour "
-            f"clone of the straight controller, then {meta['timesteps'] / 1000:.0f} k PPO "
-            f"steps, {meta['wall_time_s'] / 60:.0f} minutes of training on the shared 2-core "
-            f"machine, on the earlier `any` tasks) reached the goal in "
-            f"{rate_text(ppo, 'success')} of the ground-truth crossing tasks and was entrapped "
-            f"in {rate_text(ppo, 'entrapped')}; straight-to-goal "
-            f"{rate_text(straight, 'success')} and {rate_text(straight, 'entrapped')}.")
+    _, _, warm = load_policy(asset_path(SHIPPED_WARM_START))
+    if not of(rl, "ppo"):
+        return ["(not run: its folder holds no ppo records)"]
+    out = [f"The shipped PPO policy (`assets/{SHIPPED_POLICY}`, `docs/rl.md`, command in "
+           f"its record: `{meta.get('command', '?')}`): a behaviour clone of "
+           f"`{warm.get('teacher', '?')}` on {warm.get('steps', 0)} env steps "
+           f"(`assets/{SHIPPED_WARM_START}`, the agent `ppo_bc`), then PPO to "
+           f"{meta['timesteps'] / 1000:.0f} k steps, {meta['wall_time_s'] / 60:.0f} minutes "
+           f"of training on the 2-core machine, warm start included, on `crossing` tasks of "
+           f"training terrains (never a benchmark terrain). {scope(rl)}",
+           "", "On the ground-truth map:", "", markdown_table(aggregate(rl)), "",
+           rl_targets(rl), "",
+           f"The warm start alone (`ppo_bc`) reached the goal in "
+           f"{rate_text(of(rl, 'ppo_bc'), 'success')} and was entrapped in "
+           f"{rate_text(of(rl, 'ppo_bc'), 'entrapped')}; PPO's part is the difference to "
+           f"`ppo`'s {rate_text(of(rl, 'ppo'), 'success')} and "
+           f"{rate_text(of(rl, 'ppo'), 'entrapped')}."]
+    if of(rl_navcam, "ppo"):
+        out += ["", "With the Navcam map and the learned classifier:", "", scope(rl_navcam),
+                "", markdown_table(aggregate(rl_navcam)), "", rl_targets(rl_navcam)]
+    else:
+        out += ["", "With the Navcam map and the learned classifier: " + NAVCAM_NOT_RUN]
+    return out
 
 
 def soil_note() -> str:
@@ -115,6 +138,15 @@ def soil_note() -> str:
             f"`docs/benchmarks.md`, section soil.")
 
 
+#: The agents of the RL section, scored in its own runs.
+RL_AGENTS = ("ppo", "ppo_bc")
+
+
+def without_rl(records: list[dict]) -> list[dict]:
+    """``records`` less the RL agents' (a planners' run may hold an older policy's)."""
+    return [r for r in records if r["spec"]["agent"] not in RL_AGENTS]
+
+
 def section(title: str, *body: str) -> list[str]:
     """A Markdown section of the non-empty ``body`` parts."""
     return [f"## {title}", "", *[b for part in body if part for b in (part, "")]]
@@ -124,11 +156,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--navcam", type=Path, default=ROOT / "results" / "v1_navcam")
     ap.add_argument("--truth", type=Path, default=ROOT / "results" / "v1_truth")
+    ap.add_argument("--rl", type=Path, default=ROOT / "results" / "v1_rl",
+                    help="the RL baseline's run (ppo, ppo_bc, straight, hybrid_gep)")
+    ap.add_argument("--rl-navcam", type=Path, default=ROOT / "results" / "v1_rl_navcam")
     ap.add_argument("--table4-tasks", type=int, default=10,
                     help="tasks of the closed-loop Table 4 analog")
     args = ap.parse_args()
     IMG.mkdir(parents=True, exist_ok=True)
-    navcam, truth = load_results(args.navcam), load_results(args.truth)
+    navcam, truth = (without_rl(load_results(p)) for p in (args.navcam, args.truth))
+    rl = load_results(args.rl) if args.rl.is_dir() else []
+    rl_navcam = load_results(args.rl_navcam) if args.rl_navcam.is_dir() else []
     if not truth:
         raise SystemExit(f"no records in {args.truth}: run the commands of this script first")
     text = [
@@ -178,7 +215,7 @@ def main() -> None:
                  replan_table(navcam) if navcam else ""),
         *section("The paper's forward-only planner", forward_only(truth)),
         *section("Table 4 analog: offline and in closed loop", table4(truth, args.table4_tasks)),
-        *section("The RL baseline", rl_note(truth)),
+        *section("The RL baseline", *rl_note(rl, rl_navcam)),
         *section("Figure 6 ablation in numbers",
                  "Share of the map each analysis forbids on the shipped presets (window "
                  "0.5 m, Table 3 thresholds), and how the sand is rated:", ablation()),

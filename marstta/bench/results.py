@@ -281,3 +281,30 @@ def table4(truth: list[dict], limit: int) -> str:
             f"and pure pursuit rounds A*'s corners, so the point-turn time of the offline "
             f"column is never spent, and what remains is the length of each path and how "
             f"fast the rover can drive it.\n")
+
+
+#: The RL baseline's targets (issue 20): success at least straight-to-goal's plus this,
+#: entrapments at most this share of straight-to-goal's.
+RL_SUCCESS_MARGIN = 0.25
+RL_ENTRAPMENT_SHARE = 0.5
+
+
+def rl_targets(records: list[dict], policy: str = "ppo", baseline: str = "straight") -> str:
+    """The RL targets on ``records`` (the same tasks for every agent): ``policy``'s
+    success against ``baseline``'s plus :data:`RL_SUCCESS_MARGIN`, and its entrapments
+    against :data:`RL_ENTRAPMENT_SHARE` of the baseline's."""
+    mine, base = of(records, policy), of(records, baseline)
+    if not mine or not base:
+        return f"(no {policy} or {baseline} episodes)"
+    k, n = share(mine, "success")
+    kb, nb = share(base, "success")
+    e, _ = share(mine, "entrapped")
+    eb, _ = share(base, "entrapped")
+    bound = kb / nb + RL_SUCCESS_MARGIN
+    lines = ["| target | bound | measured | met |", "|---|---|---|---|",
+             f"| {policy} success | >= {baseline}'s {kb}/{nb} + {RL_SUCCESS_MARGIN:.2f} = "
+             f"{bound:.2f} | {k / n:.2f} ({k}/{n}) | {'yes' if k / n >= bound else 'no'} |",
+             f"| {policy} entrapments | <= {RL_ENTRAPMENT_SHARE:.2f} x {baseline}'s {eb} = "
+             f"{RL_ENTRAPMENT_SHARE * eb:.1f} | {e} | "
+             f"{'yes' if e <= RL_ENTRAPMENT_SHARE * eb else 'no'} |"]
+    return "\n".join(lines)

@@ -20,9 +20,10 @@ name               agent
                    backward), on the paper's cost (no keep-away margin), arcs down
                    to R_mr (no steering reserve)
 ``ppo``            the shipped PPO policy (:mod:`marstta.rl`), loaded on first use
+``ppo_bc``         the shipped PPO policy's warm start alone (its behaviour clone)
 =================  ==================================================================
 
-Agents of other packages (``ppo`` among them) are plugins: an installed distribution
+Agents of other packages (``ppo`` and ``ppo_bc`` among them) are plugins: an installed distribution
 declares ``name = "module:factory"`` in the ``marstta.agents`` entry-point group (see
 ``pyproject.toml``), and the module is imported only when the agent is made, so that
 listing agents does not import torch.

@@ -16,8 +16,10 @@ from marstta.envs.perception import PERCEPTIONS
 from .checks import positive_int
 from .policy_io import load_policy
 
-#: The shipped policy, under ``assets/``.
+#: The shipped policy, under ``assets/``, and its warm start alone (the behaviour clone
+#: PPO started from, to score how much of the skill is PPO's).
 SHIPPED_POLICY = "ppo_marstta.pt"
+SHIPPED_WARM_START = "ppo_marstta_bc.pt"
 _POLICY_KEYS = ("state", "goal", "local_map")
 
 
@@ -98,3 +100,11 @@ def make_ppo_agent(perception: str = "ground_truth", path: str | Path | None = N
                          f"valid are path, deterministic, torch_threads")
     return PolicyAgent(asset_path(SHIPPED_POLICY) if path is None else path, deterministic,
                        torch_threads, perception)
+
+
+def make_bc_agent(perception: str = "ground_truth", **options: Any) -> PolicyAgent:
+    """The ``ppo_bc`` agent: the shipped policy's warm start alone (before PPO); options
+    as :func:`make_ppo_agent`'s (``path`` excepted)."""
+    if "path" in options:
+        raise ValueError("the ppo_bc agent is the shipped warm start; use ppo with path=")
+    return make_ppo_agent(perception, asset_path(SHIPPED_WARM_START), **options)

@@ -11,6 +11,7 @@ from marstta.bench.results import (
     per_difficulty,
     perception_cost,
     replan_table,
+    rl_targets,
     targets_table,
 )
 from marstta.bench.stats import replan_summary
@@ -131,3 +132,15 @@ def test_an_episode_that_raised_is_counted_and_named():
     assert "1 of 2" in headline(records, "Here")
     row = failure_table(records).splitlines()[2]
     assert row.startswith("| hybrid_gep | medium 7 | error |") and "ValueError: boom" in row
+
+
+def test_rl_targets_compare_with_straight_to_goal():
+    straight = run("straight", ["success"] * 4 + ["entrapped"] * 4 + ["timeout"] * 2)
+    good = run("ppo", ["success"] * 7 + ["entrapped"] * 2 + ["timeout"])
+    text = rl_targets(straight + good)
+    # success 0.7 >= 0.4 + 0.25; entrapments 2 <= 0.5 x 4
+    assert "| 0.70 (7/10) | yes |" in text and "| 2 | yes |" in text
+    weak = run("ppo", ["success"] * 6 + ["entrapped"] * 3 + ["timeout"])
+    text = rl_targets(straight + weak)
+    assert "| 0.60 (6/10) | no |" in text and "| 3 | no |" in text
+    assert "no ppo" in rl_targets(straight)
