@@ -13,7 +13,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 from marstta.assets import asset_path
 from marstta.bench.episode import rollout
 from marstta.nav.agents import make_agent
-from marstta.rl.agent import SHIPPED_POLICY, make_ppo_agent
+from marstta.rl.agent import SHIPPED_POLICY, SHIPPED_WARM_START, make_bc_agent, make_ppo_agent
 from marstta.rl.policy import MarsTTAExtractor
 from marstta.rl.policy_io import FORMAT, ObsNormalizer, export_policy, load_policy
 
@@ -132,6 +132,18 @@ def test_shipped_policy_loads_and_drives_an_episode():
     assert result["outcome"] in {"success", "rolled_over", "entrapped", "timeout", "left_map"}
     assert 1 <= result["steps"] <= 100 and result["path_length_m"] > 0.0
     assert result["planning_time_s"] > 0.0 and result["replans"] == 0
+
+
+def test_bc_agent_is_the_shipped_policys_warm_start():
+    """``ppo_bc`` is the clone PPO started from: same run, fewer steps, before any PPO."""
+    _, _, final = load_policy(asset_path(SHIPPED_POLICY))
+    _, _, warm = load_policy(asset_path(SHIPPED_WARM_START))
+    assert warm["warm_start"] and warm["seed"] == final["seed"]
+    assert warm["command"] == final["command"].split(" && ")[0]
+    trained_on = {k: v for k, v in warm.items() if not k.startswith("map_patch_")}
+    assert make_agent("ppo_bc").metadata == trained_on
+    with pytest.raises(ValueError, match="ppo_bc"):
+        make_bc_agent(path="elsewhere.pt")
 
 
 def test_agent_cuts_its_own_patch_when_the_env_cuts_another(untrained, tmp_path):
