@@ -15,9 +15,9 @@ other code are refused):
         --agents hybrid_gep,hybrid_gep_fwd,astar_gep,hybrid_geom,astar_geom,straight
     marstta bench --suite v1 --split test --suite-seeds 10 --workers 2 \\
         --out results/v1_rl --agents ppo,ppo_bc,straight,hybrid_gep
-    marstta bench --suite v1 --split test --suite-seeds 3 --perception navcam \\
+    marstta bench --suite v1 --split test --suite-seeds 2 --perception navcam \\
         --classifier learned --workers 2 --out results/v1_rl_navcam \\
-        --agents ppo,ppo_bc,straight,hybrid_gep
+        --agents ppo,ppo_bc,straight
     python scripts/results_report.py
 
 The RL agents (the shipped policy and its warm start) are scored in their own runs, so that
@@ -113,7 +113,8 @@ def rl_note(rl: list[dict], rl_navcam: list[dict]) -> list[str]:
            f"`ppo`'s {rate_text(of(rl, 'ppo'), 'success')} and "
            f"{rate_text(of(rl, 'ppo'), 'entrapped')}."]
     if of(rl_navcam, "ppo"):
-        out += ["", "With the Navcam map and the learned classifier:", "", scope(rl_navcam),
+        out += ["", "With the Navcam map and the learned classifier (the planners' Navcam "
+                "episodes are in the headline section):", "", scope(rl_navcam),
                 "", markdown_table(aggregate(rl_navcam)), "", rl_targets(rl_navcam)]
     else:
         out += ["", "With the Navcam map and the learned classifier: " + NAVCAM_NOT_RUN]
