@@ -47,7 +47,7 @@ from marstta.core.validation import non_negative, positive
 from marstta.envs.config import MarsTTAConfig
 from marstta.nav.agents import available_agents
 
-from .checks import positive_int
+from .checks import non_negative_int, positive_int
 from .curriculum import (
     Curriculum,
     CurriculumParams,
@@ -145,18 +145,13 @@ class TrainConfig:
             raise ValueError("eval_seeds must be a non-empty tuple of ints")
         if not all(isinstance(w, int) and w > 0 for w in (*self.pi_layers, *self.vf_layers)):
             raise ValueError("pi_layers and vf_layers must be positive ints")
-        if isinstance(self.warm_start_steps, bool) or not isinstance(self.warm_start_steps, int) \
-                or self.warm_start_steps < 0:
-            raise ValueError(f"warm_start_steps must be an int >= 0, got {self.warm_start_steps!r}")
+        non_negative_int("warm_start_steps", self.warm_start_steps)
         if self.warm_start_teacher not in available_agents():
             raise ValueError(f"warm_start_teacher must be an agent of "
                              f"{available_agents()}, got {self.warm_start_teacher!r}")
         if self.warm_start_steps and self.algo != "ppo":
             raise ValueError("warm_start_steps needs algo='ppo'")
-        if isinstance(self.crossing_terrains, bool) or not isinstance(self.crossing_terrains, int) \
-                or self.crossing_terrains < 0:
-            raise ValueError(f"crossing_terrains must be an int >= 0, "
-                             f"got {self.crossing_terrains!r}")
+        non_negative_int("crossing_terrains", self.crossing_terrains)
         if self.max_wall_time_s is not None:
             positive("max_wall_time_s", self.max_wall_time_s)
         unknown = sorted(set(self.env_kwargs) - {f.name for f in fields(MarsTTAConfig)})
