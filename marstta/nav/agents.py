@@ -40,8 +40,12 @@ from typing import Any, Protocol
 import numpy as np
 
 from marstta.core.rover import RoverSpec
+from marstta.planners.margins import PlanningMargins
 
 from .navigator import Navigator, NavigatorParams, pose_from_state
+
+#: The paper's planner plans at R_mr with no clearance band (``hybrid_gep_fwd``).
+PAPER_MARGINS = PlanningMargins(steer_reserve=0.0, clearance_cost=0.0, decay_cost=0.0)
 
 
 class Agent(Protocol):
@@ -134,7 +138,7 @@ register_agent("astar_gep", _navigator("astar", semantic=True))
 register_agent("hybrid_geom", _navigator("hybrid_astar", semantic=False))
 register_agent("hybrid_gep", _navigator("hybrid_astar", semantic=True))
 register_agent("hybrid_gep_fwd", _navigator("hybrid_astar", semantic=True, reverse=False,
-                                            keepaway_cost=0.0, steer_reserve=0.0))
+                                            margins=PAPER_MARGINS))
 for _entry in entry_points(group=PLUGIN_GROUP):
     if _entry.name not in _AGENTS:
         register_agent(_entry.name, _plugin(_entry))

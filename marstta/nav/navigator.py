@@ -72,7 +72,7 @@ from marstta.core.validation import integer_at_least, positive, unit_interval
 from marstta.envs.perception import PERCEPTIONS
 from marstta.nav.pursuit import PurePursuit, PursuitParams, split_at_cusps
 from marstta.planners import PlannerParams, plan
-from marstta.planners.distance import edt
+from marstta.planners.margins import PlanningMargins, clearance_cost, edge_band
 from marstta.planners.metrics import path_cost, path_length
 from marstta.tta import MAX_PASSABLE_COST, TerrainFeatures, TTAParams, gep_cost, terrain_features
 
@@ -113,18 +113,15 @@ class NavigatorParams:
     ``inflate_m``: impassable cells grow by this radius before planning, the usual
     configuration-space inflation for planners that treat the rover as a point
     (classical A*); None means half the rover width for ``astar`` and 0 for planners
-    that check the footprint themselves (hybrid A*). ``keepaway_m`` 0.5 and
-    ``keepaway_cost`` 0.5: a passable cell whose distance to an impassable one exceeds
-    half the rover's width by ``d`` (the rover's side would pass ``d`` from it) costs at
-    least ``keepaway_cost * (1 - d / keepaway_m)``, so that paths keep a margin for the
-    follower's tracking error where there is room (Nav2's inflation layer does the
-    same; a footprint that only just clears sand puts a wheel in it). Not part of the
-    paper's cost: ``hybrid_gep_fwd`` plans without it. ``steer_reserve`` 0.2: plans
-    curve at most 0.8 of the rover's largest curvature (a 6.25 m radius for R_mr = 5 m),
-    so that the follower keeps steering in hand for the tracking error on the
-    tightest arcs; a plan at full lock leaves none, and the rover, which understeers on
-    loose ground, drifts to the outside of the turn. ``hybrid_gep_fwd`` plans at R_mr,
-    as the paper does.
+    that check the footprint themselves (hybrid A*).
+    ``margins`` (:class:`marstta.planners.margins.PlanningMargins`): the clearance band
+    beside impassable ground and its decaying cost, so that paths keep a margin for the
+    follower's tracking error where there is room (a footprint that only just clears
+    sand puts a wheel in it), and the steering reserve: plans curve at most
+    ``1 - steer_reserve`` of the rover's largest curvature, so that the follower keeps
+    steering in hand on the tightest arcs (a plan at full lock leaves none, and the
+    rover, which understeers on loose ground, drifts to the outside of the turn). Not
+    part of the paper's method: ``hybrid_gep_fwd`` plans without either, at R_mr.
     ``final_approach_m`` 3.0: closer than this to the goal, with a rover-wide band to the
     goal free of impassable cells and the goal outside the turning circles, the rover
     stops planning and drives the single arc through the goal (forward when the goal is
@@ -157,10 +154,8 @@ class NavigatorParams:
     attitude_radius_m: float = 3.0
     clear_margin_m: float = 0.3
     inflate_m: float | None = None
-    keepaway_m: float = 0.5
-    keepaway_cost: float = 0.5
+    margins: PlanningMargins = field(default_factory=PlanningMargins)
     blind_radius_m: float = 2.0
-    steer_reserve: float = 0.2
     final_approach_m: float = 3.0
     backout_m: float = 2.0
     max_backouts: int = 3
@@ -175,12 +170,8 @@ class NavigatorParams:
             positive(name, getattr(self, name))
         unit_interval("keep_margin", self.keep_margin)
         unit_interval("stall_fraction", self.stall_fraction)
-        if not self.keepaway_m >= 0.0:
-            raise ValueError(f"keepaway_m must be >= 0, got {self.keepaway_m!r}")
-        if unit_interval("keepaway_cost", self.keepaway_cost) >= 1.0:
-            raise ValueError("keepaway_cost must be < 1 (the margin stays passable)")
-        if unit_interval("steer_reserve", self.steer_reserve) >= 1.0:
-            raise ValueError("steer_reserve must be < 1")
+        if not isinstance(self.margins, PlanningMargins):
+            raise ValueError(f"margins must be a PlanningMargins, got {self.margins!r}")
         if not positive("detour_ratio", self.detour_ratio) >= 1.0:
             raise ValueError(f"detour_ratio must be >= 1, got {self.detour_ratio}")
         if self.inflate_m is not None and not self.inflate_m >= 0:
@@ -264,12 +255,13 @@ class Navigator:
         self._map_margin_m = float(base.map_margin_m)
         # plan tighter than the rover can steer, so that the follower has steering left
         # to correct its tracking error on the tightest planned arcs
-        planned = replace(base.rover, min_turn_radius_m=base.rover.min_turn_radius_m
-                          / (1.0 - p.steer_reserve))
-        self._planner_params = replace(p.planner_params, rover=planned)
+        self._planner_params = replace(p.planner_params,
+                                       rover=p.margins.planning_rover(base.rover))
         self._pursuit_params = replace(p.pursuit, rover=base.rover)
         self.gave_up = False
         self.path = None
+        #: distance (m) from the rover to the path it follows after the last action
+        self.cross_track_m: float | None = None
         self.events: list[Replan] = []
         self.planning_time_s = 0.0
         self._step = 0
@@ -298,6 +290,8 @@ class Navigator:
         self._track.append(pose)
         action = self._act(obs, pose)
         self._asked_m = float(action[0]) * self._rover.max_speed_mps * self._dt
+        self.cross_track_m = (None if self._pursuit is None
+                              else self._pursuit.cross_track_m(pose[:2]))
         return action
 
     def _act(self, obs: dict, pose: np.ndarray) -> np.ndarray:
@@ -448,7 +442,7 @@ class Navigator:
         """TTA-GEP cost (rows, cols) of the planning grid, inflated: the eq 11 attitude
         limit of (``roll``, ``pitch``) rad within ``attitude_radius_m`` of the rover at
         ``xy`` (m; None: everywhere), zero attitude beyond; impassable within the env's
-        ``map_margin_m`` of the edge; raised near impassable cells (``keepaway_m``)."""
+        ``map_margin_m`` of the edge; raised near impassable cells (``margins``)."""
         p = self.params
         cost = self._zero_attitude_cost().copy()
         if roll != 0.0 or pitch != 0.0:
@@ -459,28 +453,14 @@ class Navigator:
             else:
                 near = self._disk(cost.shape, xy, p.attitude_radius_m)
                 cost[near] = tilted[near]
-        # the episode ends left_map when the rover's centre is within map_margin_m of the
-        # edge; a footprint clear of this band keeps its centre that far in, whatever
-        # its heading (the footprint reaches at least half its width from the centre)
-        edge = int(math.ceil(max(self._map_margin_m - self._rover.width_m / 2, 0.0)
-                             / self._map.grid.resolution))
-        for band in (np.s_[:edge], np.s_[-edge:]) if edge else ():
-            cost[band] = 1.0
-            cost[:, band] = 1.0
+        # the episode ends left_map when the rover's centre is within map_margin_m
+        cost = edge_band(cost, self._map.grid.resolution, self._map_margin_m, self._rover)
         r = int(round(self.inflation_m / self._map.grid.resolution))
         if r > 0:
             yy, xx = np.ogrid[-r:r + 1, -r:r + 1]
             grown = binary_dilation(cost >= 1.0, structure=xx * xx + yy * yy <= r * r)
             cost[grown] = 1.0
-        if p.keepaway_m > 0.0 and p.keepaway_cost > 0.0:
-            blocked = cost >= 1.0
-            if blocked.any():
-                # the margin beyond the rover's side: its centre is half a width inland
-                d = (edt(~blocked) * self._map.grid.resolution
-                     - self._rover.width_m / 2)
-                near = ~blocked & (d < p.keepaway_m)
-                lift = p.keepaway_cost * (1.0 - np.clip(d[near], 0.0, None) / p.keepaway_m)
-                cost[near] = np.maximum(cost[near], lift)
+        cost = clearance_cost(cost, self._map.grid.resolution, self._rover, p.margins)
         return cost
 
     def _disk(self, shape: tuple[int, ...], xy: np.ndarray, radius_m: float) -> np.ndarray:

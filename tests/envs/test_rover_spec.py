@@ -13,6 +13,7 @@ from marstta.core.rover import RoverSpec
 from marstta.envs.mars_env import MarsTTAEnv
 from marstta.envs.soil_trials import circle_radius
 from marstta.nav import make_agent
+from marstta.planners.margins import PlanningMargins
 
 WIDE = RoverSpec(min_turn_radius_m=7.0)  # the default rover turns on 5 m
 
@@ -49,7 +50,7 @@ def test_the_planner_and_the_follower_use_the_spec_radius(env):
     # a quarter circle of the wide rover's radius joins start and goal
     obs, info = env.reset(seed=0, options={"terrain": flat(20.0), "start": (4.0, 3.0, 0.0),
                                            "goal": (11.0, 10.0)})
-    nav = make_agent("hybrid_gep", steer_reserve=0.0)  # plans down to R_mr itself
+    nav = make_agent("hybrid_gep", margins=PlanningMargins(steer_reserve=0.0))  # plans at R_mr
     nav.reset(env, obs, info)
     path = nav.path
     assert path is not None
@@ -68,4 +69,5 @@ def test_the_planner_and_the_follower_use_the_spec_radius(env):
     ds = np.hypot(*np.diff(reserved.path[:, :2], axis=0).T)
     turn = np.abs(np.angle(np.exp(1j * np.diff(reserved.path[:, 2]))))
     keep = ds > 1e-6
-    assert (turn[keep] / ds[keep]).max() <= 1.001 * (1 - reserved.params.steer_reserve) / 7.0
+    reserve = reserved.params.margins.steer_reserve
+    assert (turn[keep] / ds[keep]).max() <= 1.001 * (1 - reserve) / 7.0

@@ -15,6 +15,7 @@ from marstta.core.rover import RoverSpec
 from marstta.envs.perception import GroundTruthMap
 from marstta.envs.terrain import Terrain
 from marstta.nav import Navigator, NavigatorParams
+from marstta.nav.agents import PAPER_MARGINS
 from marstta.nav.navigator import MODES, REASONS, ProgressMonitor
 from marstta.tta import TTAParams, gep_cost, terrain_features
 
@@ -42,7 +43,7 @@ def test_the_navigator_analyses_with_its_own_window():
     wide = TTAParams(window_m=1.5)
     navs = {}
     for name, tta in (("default", TTAParams()), ("wide", wide)):
-        nav = Navigator(replace(NavigatorParams(), tta=tta, keepaway_cost=0.0))
+        nav = Navigator(replace(NavigatorParams(), tta=tta, margins=PAPER_MARGINS))
         nav.reset(block_env(), obs_at(START), {})
         navs[name] = nav.cost_map(0.0, 0.0)
     env = block_env()
@@ -62,20 +63,22 @@ def test_the_navigator_analyses_with_its_own_window():
     assert (navs["wide"][inner] >= 1.0).sum() > 1.5 * (navs["default"][inner] >= 1.0).sum()
 
 
-def test_the_keepaway_margin_raises_the_cost_near_impassable_cells_only():
+def test_the_clearance_band_raises_the_cost_near_impassable_cells_only():
     env = block_env()
     nav = Navigator()
     nav.reset(env, obs_at(START), {})
-    p = nav.params
+    m = nav.params.margins
     cost, base = nav.cost_map(0.0, 0.0), env.perception.grid["cost"]
     blocked = base >= 1.0
     right = int(np.flatnonzero(blocked[150, 100:-20]).max()) + 100  # the block's right edge
     half = env.rover.width_m / 2
-    side = int(round((half + 0.2) / RES))  # the rover's side 0.2 m from the block
-    assert cost[150, right + side] >= p.keepaway_cost * (1 - 0.2 / p.keepaway_m) - 1e-6
-    assert base[150, right + side] < cost[150, right + side] < 1.0
-    assert cost[150, right + 2] == pytest.approx(p.keepaway_cost)  # the side would touch it
-    clear = int(round((half + p.keepaway_m + 0.2) / RES))  # beyond the margin: untouched
+    inside = int(round((half + m.clearance_m / 2) / RES))  # the side inside the band
+    assert cost[150, right + inside] == pytest.approx(m.clearance_cost)
+    past = 0.2  # the side 0.2 m past the band: on the decay
+    decay = int(round((half + m.clearance_m + past) / RES))
+    assert cost[150, right + decay] >= m.decay_cost * (1 - past / m.decay_m) - 1e-3
+    assert base[150, right + decay] < cost[150, right + decay] < m.clearance_cost
+    clear = int(round((half + m.clearance_m + m.decay_m + 0.2) / RES))  # beyond: untouched
     assert cost[150, right + clear] == base[150, right + clear]
     inner = np.s_[10:-10, 10:-10]
     assert ((cost[inner] >= 1.0) == blocked[inner]).all()  # nothing passable was closed
