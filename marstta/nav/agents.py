@@ -42,7 +42,8 @@ import numpy as np
 from marstta.core.rover import RoverSpec
 from marstta.planners.margins import PlanningMargins
 
-from .navigator import Navigator, NavigatorParams, pose_from_state
+from .navigator import Navigator, pose_from_state
+from .params import NavigatorParams
 
 #: The paper's planner plans at R_mr with no clearance band (``hybrid_gep_fwd``).
 PAPER_MARGINS = PlanningMargins(steer_reserve=0.0, clearance_cost=0.0, decay_cost=0.0)

@@ -1,10 +1,17 @@
-"""The classical navigation stack: map -> TTA-GEP cost -> plan -> pure pursuit -> replan.
+"""The classical navigation stack: map -> TTA-GEP cost -> plan -> follower -> replan.
 
-A :class:`Navigator` drives ``MarsTTA-v0`` through its own action space. At every
-replan it computes the cost map, with the rover's current pitch and roll (paper eq 11)
-applied around the rover, plans from the current pose to the goal with a planner of
-:mod:`marstta.planners`, and follows the path with
-:class:`marstta.nav.pursuit.PurePursuit`.
+A :class:`Navigator` drives ``MarsTTA-v0`` through its own action space. It sequences
+four parts, each in its own module with its own settings and tests (as Nav2 keeps its
+planner, controller and recovery servers apart behind one navigator):
+
+- the planning map (:mod:`marstta.nav.planning_map`): the cost map, with the rover's
+  current pitch and roll (paper eq 11) applied around the rover and the planning
+  margins (:mod:`marstta.planners.margins`);
+- the planner (:func:`marstta.planners.plan`), in the modes below;
+- the follower (:mod:`marstta.nav.follower`): pure pursuit closed on the slip it
+  estimates from the rover's motion;
+- the replan policy (:mod:`marstta.nav.replan_policy`) and the recovery behaviours
+  (:mod:`marstta.nav.recovery`).
 
 It asks for a new plan (the *reason*, recorded with every replan in :meth:`stats`):
 
@@ -15,7 +22,8 @@ start         at reset
 distance      after ``replan_distance_m`` of driving; the current plan is kept unless
               the new one is ``keep_margin`` cheaper (the new map or attitude may
               show a better way, but a valid plan is not swapped for an equal one)
-map_update    the Navcam map changed (kept likewise while the path ahead stays open)
+map_update    the Navcam map changed and the path ahead's cost per metre rose by more
+              than ``keep_margin`` (kept likewise unless the new plan is cheaper)
 blocked       the map update put an impassable cell on the path ahead
 deviation     the rover strayed more than ``max_deviation_m`` from the path
 stall         over ``stall_time_s``, the progress *along the path* was under
@@ -24,9 +32,17 @@ stall         over ``stall_time_s``, the progress *along the path* was under
               rover first backs out (recovery, below)
 finished      the path ended short of the goal
 retry         a failed plan is tried again after ``retry_after_s`` (or a new map)
-recovery      after backing out ``backout_m`` along the driven track
+recovery      after a back-out (below)
 approach      the final approach (below) stalled or lost its way
+attitude      (a back-out, not a plan) the roll or pitch stayed over
+              ``attitude_limit_deg`` for ``attitude_time_s``
 ============  ==========================================================================
+
+A plan whose start footprint lies on impassable ground (the rover slid or strayed into a
+hazard) is not searched: the record says ``start_occupied`` and the rover retraces its
+track to the newest pose whose footprint was clear (within ``retrace_max_m``), then plans
+from there (reason ``recovery``). Only when no such pose exists is the ground under the
+rover made passable for the plan (``clear_margin_m``), so that it can leave.
 
 Each plan tries planner *modes* in turn, and the record says which one answered:
 ``forward`` (the paper's forward-only hybrid A*) and ``reverse`` (reverse legs with the
@@ -46,10 +62,13 @@ the rover (the ground its own deck hides from the mast), and a straight back-out
 cross mapped ground there too. No back-out ends closer to the map edge
 than the env's ``map_margin_m``.
 
-Recovery is bounded: a failed plan or a stall backs the rover out along its driven
-track (at most ``max_backouts`` times per episode) and replans with the widened
-search; with no back-out left, a failed plan is retried every ``retry_after_s``, and
-``give_up_after`` consecutive such failures end the episode (``no_path``).
+Recovery is bounded: a failed plan, a stall, an occupied start or an attitude over the
+limit backs the rover out along the track it drove following plans (never along an
+earlier back-out: :mod:`marstta.nav.recovery`), at most ``max_backouts`` times per
+episode, and replans with the widened search; with no back-out left, a failed plan is
+retried every ``retry_after_s``, and ``give_up_after`` consecutive such failures end the
+episode (``no_path``). Every back-out is in the replan record with the behaviour's name
+as its ``mode``.
 
 The map is the env's ``perception`` (:mod:`marstta.envs.perception`): the privileged
 terrain (``ground_truth``) or the map the rover builds from its Navcam frames
@@ -60,31 +79,32 @@ from __future__ import annotations
 
 import math
 import time
-from collections import deque
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
-from scipy.ndimage import binary_dilation
 
-from marstta.core.grid import ELEVATION, LABEL
-from marstta.core.validation import integer_at_least, positive, unit_interval
 from marstta.envs.perception import PERCEPTIONS
-from marstta.nav.pursuit import PurePursuit, PursuitParams, split_at_cusps
 from marstta.planners import PlannerParams, plan
-from marstta.planners.margins import PlanningMargins, clearance_cost, edge_band
 from marstta.planners.metrics import path_cost, path_length
-from marstta.tta import MAX_PASSABLE_COST, TerrainFeatures, TTAParams, gep_cost, terrain_features
+
+from .follower import PathFollower, SlipEstimator, TrackingRecord
+from .params import NavigatorParams
+from .planning_map import PlanningMap
+from .pursuit import split_at_cusps
+from .recovery import ForwardTrack, Retrace, WaitRetry
+from .replan_policy import ReplanPolicy
 
 #: Reasons for a replan (see the module docstring), in the order of the table.
 REASONS = ("start", "distance", "map_update", "blocked", "deviation", "stall", "finished",
-           "retry", "recovery", "approach")
+           "retry", "recovery", "approach", "attitude")
 #: Planner modes a plan can come from.
 MODES = ("forward", "reverse", "tight", "widened")
-#: Results of a record entry that was a plan (the others: "backout", "approach").
+#: Results of a record entry that was a plan (the others: "backout", "approach",
+#: "start_occupied").
 PLAN_RESULTS = ("new", "kept", "failed")
-#: Spacing (m) of the poses of a back-out path.
-_BACKOUT_SPACING_M = 0.1
+#: Seconds of driving the forward track holds.
+_TRACK_S = 60.0
 
 
 def pose_from_state(state: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -94,102 +114,15 @@ def pose_from_state(state: np.ndarray) -> tuple[np.ndarray, float, float]:
     return np.array([s[0], s[1], yaw]), float(s[3]), float(s[4])
 
 
-@dataclass(frozen=True)
-class NavigatorParams:
-    """Settings of the navigation loop (reasons, modes and recovery: module docstring).
-
-    ``planner`` a name of :func:`marstta.planners.available_planners`; ``semantic``
-    True plans on the TTA-GEP cost with terrain classes, False on geometry alone.
-    ``tta`` the thresholds, weights and class costs of the cost; the features come with
-    the env's perceived map, and are recomputed when ``tta``'s ``window_m`` or
-    ``min_valid_fraction`` differ from the map's analysis. The rover (footprint, R_mr) is
-    the env's: :meth:`Navigator.reset` puts ``env.rover`` into ``planner_params`` and
-    ``pursuit``.
-    ``attitude_radius_m`` 3.0: the eq 11 limit (the slope a cell may have at the
-    rover's current pitch and roll) applies within this distance of the rover, where
-    that attitude holds; beyond it the cost is that of zero attitude. The ground under
-    the rover's footprint (plus ``clear_margin_m``) at the start and at the goal is never
-    impassable to the planner: the rover is already there.
-    ``inflate_m``: impassable cells grow by this radius before planning, the usual
-    configuration-space inflation for planners that treat the rover as a point
-    (classical A*); None means half the rover width for ``astar`` and 0 for planners
-    that check the footprint themselves (hybrid A*).
-    ``margins`` (:class:`marstta.planners.margins.PlanningMargins`): the clearance band
-    beside impassable ground and its decaying cost, so that paths keep a margin for the
-    follower's tracking error where there is room (a footprint that only just clears
-    sand puts a wheel in it), and the steering reserve: plans curve at most
-    ``1 - steer_reserve`` of the rover's largest curvature, so that the follower keeps
-    steering in hand on the tightest arcs (a plan at full lock leaves none, and the
-    rover, which understeers on loose ground, drifts to the outside of the turn). Not
-    part of the paper's method: ``hybrid_gep_fwd`` plans without either, at R_mr.
-    ``final_approach_m`` 3.0: closer than this to the goal, with a rover-wide band to the
-    goal free of impassable cells and the goal outside the turning circles, the rover
-    stops planning and drives the single arc through the goal (forward when the goal is
-    ahead, backward when behind and ``reverse``). Hysteresis: it stays in this mode
-    within twice the distance while the centre line to the goal is free, so that a band
-    grazing one impassable cell does not toggle it. A goal inside a turning circle is
-    left to the plan (with reverse legs, a turn in a few moves).
-    ``blind_radius_m`` 2.0: the mast cannot see the ground this close to the rover (its
-    lowest ray meets the ground about 1.5 m from the mast; the deck hides the ground
-    behind to about 1.7 m from the centre), so reverse legs may cross unseen ground
-    within it; farther out they keep to ground the Navcam has mapped.
-    ``planner_params`` limit each search by expansions (300 000), not by time, so
-    that an episode is the same on a loaded machine; the 60 s time limit is a guard.
-    """
-
-    planner: str = "hybrid_astar"
-    semantic: bool = True
-    reverse: bool = True
-    tta: TTAParams = field(default_factory=TTAParams)
-    planner_params: PlannerParams = field(default_factory=lambda: PlannerParams(
-        max_expansions=300_000, max_time_s=60.0, goal_tolerance_m=0.4,
-        goal_tolerance_yaw_deg=180.0))
-    pursuit: PursuitParams = field(default_factory=PursuitParams)
-    replan_distance_m: float = 3.0
-    keep_margin: float = 0.1
-    detour_ratio: float = 2.0
-    max_deviation_m: float = 1.0
-    stall_time_s: float = 10.0
-    stall_fraction: float = 0.25
-    attitude_radius_m: float = 3.0
-    clear_margin_m: float = 0.3
-    inflate_m: float | None = None
-    margins: PlanningMargins = field(default_factory=PlanningMargins)
-    blind_radius_m: float = 2.0
-    final_approach_m: float = 3.0
-    backout_m: float = 2.0
-    max_backouts: int = 3
-    widen_factor: int = 4
-    retry_after_s: float = 2.0
-    give_up_after: int = 3
-
-    def __post_init__(self) -> None:
-        for name in ("replan_distance_m", "max_deviation_m", "stall_time_s",
-                     "attitude_radius_m", "clear_margin_m", "blind_radius_m",
-                     "final_approach_m", "backout_m", "retry_after_s"):
-            positive(name, getattr(self, name))
-        unit_interval("keep_margin", self.keep_margin)
-        unit_interval("stall_fraction", self.stall_fraction)
-        if not isinstance(self.margins, PlanningMargins):
-            raise ValueError(f"margins must be a PlanningMargins, got {self.margins!r}")
-        if not positive("detour_ratio", self.detour_ratio) >= 1.0:
-            raise ValueError(f"detour_ratio must be >= 1, got {self.detour_ratio}")
-        if self.inflate_m is not None and not self.inflate_m >= 0:
-            raise ValueError(f"inflate_m must be >= 0 or None, got {self.inflate_m!r}")
-        if not isinstance(self.reverse, bool):
-            raise ValueError(f"reverse must be a bool, got {self.reverse!r}")
-        integer_at_least("max_backouts", self.max_backouts, 0)
-        integer_at_least("widen_factor", self.widen_factor, 1)
-        integer_at_least("give_up_after", self.give_up_after, 1)
-
-
 @dataclass
 class Replan:
     """One entry of the replan record: control ``step``, ``reason`` (:data:`REASONS`),
     ``result`` ("new": the plan was adopted, "kept": the current plan stayed, "failed",
-    "backout": a recovery began), the ``mode`` that answered (:data:`MODES`, "" when none),
-    the adopted path's ``length_m`` and ``cusps``, the searches' ``expansions`` and
-    wall ``time_s``, and the ``message`` of a failure."""
+    "backout": a recovery began, "start_occupied": the rover stood on impassable
+    ground), the ``mode`` that answered (:data:`MODES`; for a back-out the recovery
+    behaviour, :data:`marstta.nav.recovery.RECOVERIES`; "" when none), the adopted path's
+    (or back-out's) ``length_m`` and ``cusps``, the searches' ``expansions`` and wall
+    ``time_s``, and the ``message`` of a failure."""
 
     step: int
     reason: str
@@ -200,31 +133,6 @@ class Replan:
     expansions: int = 0
     time_s: float = 0.0
     message: str = ""
-
-
-class ProgressMonitor:
-    """Stall detector over a window of ``steps`` control steps: stalled when the best
-    progress so far (metres, larger is better) grew by less than ``fraction`` of the
-    distance commanded over the window (metres the speed commands asked for)."""
-
-    def __init__(self, steps: int, fraction: float) -> None:
-        self._best: deque[float] = deque(maxlen=steps + 1)
-        self._asked: deque[float] = deque(maxlen=steps + 1)
-        self._fraction = fraction
-
-    def reset(self) -> None:
-        self._best.clear()
-        self._asked.clear()
-
-    def stalled(self, progress: float, commanded_m: float) -> bool:
-        """Record one step (``progress`` so far, ``commanded_m`` asked for in the step)."""
-        best = max(progress, self._best[-1]) if self._best else progress
-        self._best.append(best)
-        self._asked.append((self._asked[-1] if self._asked else 0.0) + abs(commanded_m))
-        if len(self._best) < self._best.maxlen:
-            return False
-        asked = self._asked[-1] - self._asked[0]
-        return asked > 0.0 and self._best[-1] - self._best[0] < self._fraction * asked
 
 
 class Navigator:
@@ -246,18 +154,29 @@ class Navigator:
             raise ValueError(f"a {self.perception!r} agent needs the env's perception to be "
                              f"{self.perception!r}, got {base.config.perception!r}")
         p = self.params
-        self._map = base.perception
-        self._map_version = self._map.version
         self._goal = np.asarray(base.goal, dtype=np.float64)
         self._dt = float(base.config.control_dt_s)
         self._env = base
         self._rover = base.rover
-        self._map_margin_m = float(base.map_margin_m)
         # plan tighter than the rover can steer, so that the follower has steering left
         # to correct its tracking error on the tightest planned arcs
         self._planner_params = replace(p.planner_params,
                                        rover=p.margins.planning_rover(base.rover))
         self._pursuit_params = replace(p.pursuit, rover=base.rover)
+        self.costs = PlanningMap(base.perception, p, base.rover, base.map_margin_m,
+                                 self._planner_params.footprint_radius_m)
+        self._policy = ReplanPolicy(p, self._dt, self._current_score,
+                                    self._blocked, self.costs.version)
+        self._estimator = SlipEstimator(p.follower, base.rover, self._dt)
+        self._track = ForwardTrack(int(_TRACK_S / self._dt))
+        self._retrace = Retrace(self._track, p.backout_m, p.retrace_max_m,
+                                clear=self._straight_back_clear,
+                                on_map=lambda poses: bool(
+                                    self.costs.grid.contains(poses[:, :2]).all()),
+                                footprint_clear=lambda pose: self.costs.footprint_blocked(
+                                    pose) == 0)
+        self._wait = WaitRetry(int(math.ceil(p.retry_after_s / self._dt)), p.give_up_after)
+        self._tracking = TrackingRecord()
         self.gave_up = False
         self.path = None
         #: distance (m) from the rover to the path it follows after the last action
@@ -266,94 +185,92 @@ class Navigator:
         self.planning_time_s = 0.0
         self._step = 0
         self._mode = "follow"  # or "approach", "backout", "wait"
-        self._static_version = -1
-        self._features_version = -1
-        self._pursuit: PurePursuit | None = None
-        self._failures = 0
+        self._follower: PathFollower | None = None
         self._backouts = 0
-        self._wait_until = 0
         self._approach_after = 0
         self._pending: str | None = None
         self._last_mode = "forward"
-        window = int(math.ceil(p.stall_time_s / self._dt))
-        self._monitor = ProgressMonitor(window, p.stall_fraction)
+        self._tilted_s = 0.0
         self._asked_m = 0.0  # the distance the last action asked for
-        self._track: deque[np.ndarray] = deque(maxlen=int(60.0 / self._dt))
-        pose, _, _ = pose_from_state(obs["state"])
-        self._track.append(pose)
+        self._last: tuple[np.ndarray, np.ndarray] | None = None  # last pose and action
         self._replan(obs, "start")
 
     def act(self, obs: dict, info: dict) -> np.ndarray:
         """The action for this control step (zeros while there is no path)."""
         self._step += 1
-        pose, _, _ = pose_from_state(obs["state"])
-        self._track.append(pose)
+        pose, roll, pitch = pose_from_state(obs["state"])
+        if self._last is not None:
+            before, action = self._last
+            self._estimator.update(before, pose, float(action[0]) * self._rover.max_speed_mps,
+                                   self._rover.curvature(float(action[1])
+                                                         * self._rover.max_steer_rad),
+                                   self._dt)
+        if self._mode in ("follow", "approach"):
+            self._track.add(pose)
+        tilted = max(abs(roll), abs(pitch)) > math.radians(self.params.attitude_limit_deg)
+        self._tilted_s = self._tilted_s + self._dt if tilted else 0.0
         action = self._act(obs, pose)
         self._asked_m = float(action[0]) * self._rover.max_speed_mps * self._dt
-        self.cross_track_m = (None if self._pursuit is None
-                              else self._pursuit.cross_track_m(pose[:2]))
+        self._last = (pose, action)
+        self.cross_track_m = (None if self._follower is None
+                              else self._follower.pursuit.cross_track_m(pose[:2]))
+        if self._mode == "follow" and self.cross_track_m is not None:
+            self._tracking.add(self.cross_track_m)
         return action
 
     def _act(self, obs: dict, pose: np.ndarray) -> np.ndarray:
+        if (self._mode in ("follow", "approach")
+                and self._tilted_s >= self.params.attitude_time_s
+                and self._back_out("back_down", "attitude", pose)):
+            self._tilted_s = 0.0
         if self._mode in ("follow", "approach"):
             action = self._approach(pose)
             if action is not None:
                 return action
         reason = self._replan_reason(pose[:2])
-        if reason == "stall" and self._start_backout(reason):
+        if reason == "stall" and self._back_out("retrace", reason, pose):
             reason = None  # back out first, then plan (reason "recovery")
         if reason is not None:
             self._replan(obs, reason)
-        if self._pursuit is None:
+        if self._follower is None:
             return np.zeros(2, np.float32)
-        return self._pursuit.command(pose)
+        return self._follower.command(pose)
 
     def stats(self) -> dict[str, Any]:
-        """Planning time (s), the number of replans, and the replan record (a list of
-        :class:`Replan` as dicts) of the episode."""
+        """Planning time (s), the number of replans, the replan record (a list of
+        :class:`Replan` as dicts) and the cross-track error of the steps that followed a
+        plan (``tracking``: p50, p90 and max in metres) of the episode."""
         return {"planning_time_s": self.planning_time_s,
                 "replans": sum(e.result in PLAN_RESULTS for e in self.events),
-                "events": [asdict(e) for e in self.events]}
+                "events": [asdict(e) for e in self.events],
+                "tracking": self._tracking.summary()}
 
     # ---- when to plan ---------------------------------------------------------------
     def _replan_reason(self, xy: np.ndarray) -> str | None:
         """Why to plan now, or None (the stall monitor advances one step)."""
-        p = self.params
         if self._pending is not None:
             reason, self._pending = self._pending, None
             return reason
         if self._mode == "wait":
-            new_map = self._map.version != self._map_version
-            return "retry" if new_map or self._step >= self._wait_until else None
-        assert self._pursuit is not None
-        progress = self._pursuit.progress_m(xy)
+            new_map = self.costs.version != self._waited_on
+            return "retry" if new_map or self._wait.due(self._step) else None
+        assert self._follower is not None
+        pursuit = self._follower.pursuit
         if self._mode == "backout":
-            if self._pursuit.finished(xy) or self._monitor.stalled(progress, self._asked_m):
-                return "recovery"
-            return None
-        if self._monitor.stalled(progress, self._asked_m):
-            return "stall"
-        if self._pursuit.finished(xy):
-            return "finished"
-        if self._pursuit.cross_track_m(xy) > p.max_deviation_m:
-            return "deviation"
-        if self._map.version != self._map_version:
-            self._map_version = self._map.version
-            return "blocked" if self._blocked_ahead() else "map_update"
-        if np.hypot(*(xy - self._plan_xy)) >= p.replan_distance_m:
-            return "distance"
-        return None
+            return "recovery" if self._policy.backing_out(pursuit, xy, self._asked_m) else None
+        return self._policy.following(pursuit, xy, self._asked_m, self.costs.version)
 
     # ---- final approach -------------------------------------------------------------
     def _approach(self, pose: np.ndarray) -> np.ndarray | None:
         """The final approach command, or None when the rover is not (or no longer) in
         that mode (see ``final_approach_m``)."""
         p = self.params
+        monitor = self._policy.monitor
         xy = pose[:2]
         dist = float(np.hypot(*(self._goal - xy)))
         if self._mode == "approach":
             stay = dist < 2.0 * p.final_approach_m and self._clear_to_goal(xy, wide=False)
-            stalled = self._monitor.stalled(-dist, self._asked_m)
+            stalled = monitor.stalled(-dist, self._asked_m)
             command = self._approach_command(pose) if stay and not stalled else None
             if command is not None:
                 return command
@@ -366,8 +283,8 @@ class Navigator:
             command = self._approach_command(pose)
             if command is not None:
                 self._mode = "approach"
-                self._monitor.reset()
-                self._monitor.stalled(-dist, 0.0)
+                monitor.reset()
+                monitor.stalled(-dist, 0.0)
                 self.events.append(Replan(self._step, "approach", "approach"))
                 return command
         return None
@@ -376,13 +293,13 @@ class Navigator:
         """True when a rover-wide band (``wide``) or the centre line from ``xy`` to the
         goal crosses no impassable cell."""
         d = self._goal - xy
-        n = max(2, int(np.hypot(*d) / self._map.grid.resolution) + 1)
+        n = max(2, int(np.hypot(*d) / self.costs.grid.resolution) + 1)
         side = np.array([-d[1], d[0]]) / max(float(np.hypot(*d)), 1e-9)
         half = self._rover.width_m / 2
         offsets = (-half, 0.0, half) if wide else (0.0,)
         pts = np.concatenate([xy + np.linspace(0, 1, n)[:, None] * d + o * side
                               for o in offsets])
-        return not self._any_impassable(pts, outside_blocks=True)
+        return not self.costs.any_impassable(pts, outside_blocks=True)
 
     def _approach_command(self, pose: np.ndarray) -> np.ndarray | None:
         """The arc through the goal, forward or backward (see ``final_approach_m``);
@@ -403,141 +320,12 @@ class Navigator:
         steer = rover.steer_angle(2.0 * y / d2) / rover.max_steer_rad
         return np.array([direction * pp.min_speed, np.clip(steer, -1.0, 1.0)], np.float32)
 
-    # ---- the cost map ---------------------------------------------------------------
-    @property
-    def inflation_m(self) -> float:
-        p = self.params
-        if p.inflate_m is not None:
-            return p.inflate_m
-        return self._rover.width_m / 2 if p.planner == "astar" else 0.0
-
-    def _features(self) -> TerrainFeatures:
-        """The terrain features of the current map with this navigator's ``tta`` window and
-        valid fraction: the map's own when they agree, else recomputed (cached per map
-        version)."""
-        m, tta = self._map, self.params.tta
-        if (tta.window_cells(m.grid.resolution) == m.features.window
-                and tta.min_valid_fraction == m.params.min_valid_fraction):
-            return m.features
-        if self._features_version != m.version:
-            self._own_features = terrain_features(m.grid[ELEVATION], m.grid.resolution,
-                                                  params=tta)
-            self._features_version = m.version
-        return self._own_features
-
-    def _zero_attitude_cost(self) -> np.ndarray:
-        """The cost of the current map without the attitude check, cached per map version."""
-        m = self._map
-        if self._static_version != m.version:
-            self._static_cost = gep_cost(self._features(), self._labels(), self.params.tta)
-            self._static_version = m.version
-        return self._static_cost
-
-    def _labels(self) -> np.ndarray | None:
-        """The map's labels when the cost is semantic and the map has labels, else None."""
-        grid = self._map.grid
-        return grid[LABEL] if self.params.semantic and LABEL in grid else None
-
-    def cost_map(self, roll: float, pitch: float, xy: np.ndarray | None = None) -> np.ndarray:
-        """TTA-GEP cost (rows, cols) of the planning grid, inflated: the eq 11 attitude
-        limit of (``roll``, ``pitch``) rad within ``attitude_radius_m`` of the rover at
-        ``xy`` (m; None: everywhere), zero attitude beyond; impassable within the env's
-        ``map_margin_m`` of the edge; raised near impassable cells (``margins``)."""
-        p = self.params
-        cost = self._zero_attitude_cost().copy()
-        if roll != 0.0 or pitch != 0.0:
-            tilted = gep_cost(self._features(), self._labels(), p.tta,
-                              attitude=(math.degrees(pitch), math.degrees(roll)))
-            if xy is None:
-                cost = tilted
-            else:
-                near = self._disk(cost.shape, xy, p.attitude_radius_m)
-                cost[near] = tilted[near]
-        # the episode ends left_map when the rover's centre is within map_margin_m
-        cost = edge_band(cost, self._map.grid.resolution, self._map_margin_m, self._rover)
-        r = int(round(self.inflation_m / self._map.grid.resolution))
-        if r > 0:
-            yy, xx = np.ogrid[-r:r + 1, -r:r + 1]
-            grown = binary_dilation(cost >= 1.0, structure=xx * xx + yy * yy <= r * r)
-            cost[grown] = 1.0
-        cost = clearance_cost(cost, self._map.grid.resolution, self._rover, p.margins)
-        return cost
-
-    def _disk(self, shape: tuple[int, ...], xy: np.ndarray, radius_m: float) -> np.ndarray:
-        """Boolean mask (rows, cols) of the cells within ``radius_m`` of ``xy``."""
-        grid = self._map.grid
-        rows, cols = np.ogrid[:shape[0], :shape[1]]
-        r0, c0 = grid.world_to_cell(xy)
-        r = radius_m / grid.resolution
-        return (rows - r0) ** 2 + (cols - c0) ** 2 <= r * r
-
-    def _clear_disk(self, cost: np.ndarray, xy: np.ndarray) -> None:
-        """Impassable cells under the footprint at ``xy`` (plus the margin) become the
-        costliest passable ones."""
-        radius = self._planner_params.footprint_radius_m + self.params.clear_margin_m
-        disk = self._disk(cost.shape, xy, radius) & (cost >= 1.0)
-        cost[disk] = MAX_PASSABLE_COST
-
-    def _unseen(self) -> np.ndarray | None:
-        """Cells (rows, cols) of the map without elevation (never seen), or None when
-        every cell has one (the ground truth)."""
-        unseen = ~np.isfinite(self._map.grid[ELEVATION])
-        return unseen if unseen.any() else None
-
-    def _reverse_ground(self, cost: np.ndarray, xy: np.ndarray) -> np.ndarray | None:
-        """The ground reverse legs may cross: ``cost`` with the unseen cells impassable,
-        except within ``blind_radius_m`` of the rover at ``xy``; None when the whole map
-        has been seen."""
-        unseen = self._unseen()
-        if unseen is None:
-            return None
-        blind = unseen & ~self._disk(cost.shape, xy, self.params.blind_radius_m)
-        if not blind.any():
-            return None
-        rev = cost.copy()
-        rev[blind] = 1.0
-        return rev
-
-    def _near_edge(self, xy: np.ndarray) -> bool:
-        """True when a point of ``xy`` (N, 2) lies within the env's ``map_margin_m`` of
-        the map edge (or off the map), where the episode would end ``left_map``."""
-        grid = self._map.grid
-        lo = np.asarray(grid.origin) + self._map_margin_m
-        hi = (np.asarray(grid.origin) + np.array(grid.shape[::-1]) * grid.resolution
-              - self._map_margin_m)
-        return bool(((xy < lo) | (xy > hi)).any())
-
-    def _any_impassable(self, xy: np.ndarray, outside_blocks: bool) -> bool:
-        """True when a world point of ``xy`` (N, 2) is on an impassable cell of the current
-        map (at zero attitude), or off the map when ``outside_blocks``."""
-        m = self._map
-        cost = self._zero_attitude_cost()
-        inside = m.grid.contains(xy)
-        if outside_blocks and not inside.all():
-            return True
-        row, col = m.grid.world_to_cell(xy[inside]).T
-        return bool((cost[row, col] >= 1.0).any())
-
-    def _blind(self, xy: np.ndarray) -> bool:
-        """True when a point of ``xy`` (N, 2) lies on a cell never seen."""
-        unseen = self._unseen()
-        if unseen is None:
-            return False
-        row, col = self._map.grid.world_to_cell(xy).T
-        return bool(unseen[row, col].any())
-
-    def _blocked_ahead(self) -> bool:
-        """True when the path still ahead crosses a cell the current map forbids."""
-        assert self._pursuit is not None
-        return self._any_impassable(self._pursuit.remaining_poses()[:, :2],
-                                    outside_blocks=False)
-
     # ---- planning -------------------------------------------------------------------
     def _score(self, poses: np.ndarray, cost: np.ndarray) -> float:
         """The planner's objective of a path on ``cost`` without the steering terms:
         length plus ``cost_weight`` times the integrated cost, reverse legs times
         ``reverse_weight``, plus ``gear_change_weight`` per cusp."""
-        pp, grid = self._planner_params, self._map.grid
+        pp, grid = self._planner_params, self.costs.grid
         legs = split_at_cusps(poses)
         total = 0.0
         for leg, direction in legs:
@@ -545,6 +333,14 @@ class Navigator:
                                                               grid.origin)
             total += c * (pp.reverse_weight if direction < 0 else 1.0)
         return total + pp.gear_change_weight * (len(legs) - 1)
+
+    def _current_score(self, poses: np.ndarray) -> float:
+        """:meth:`_score` on the current map at zero attitude."""
+        return self._score(poses, self.costs.cost_map(0.0, 0.0))
+
+    def _blocked(self, poses: np.ndarray) -> bool:
+        """True when ``poses`` (N, 3) cross a cell the current map forbids."""
+        return self.costs.any_impassable(poses[:, :2], outside_blocks=False)
 
     def _attempts(self, widened: bool) -> list[tuple[str, PlannerParams]]:
         """The planner modes to try, in order (see the module docstring)."""
@@ -563,32 +359,35 @@ class Navigator:
             attempts.append(("tight", replace(base, allow_reverse=True, rover=self._rover)))
         return attempts
 
-    def _planning_cost(self, roll: float, pitch: float, xy: np.ndarray) -> np.ndarray:
-        """:meth:`cost_map` at this attitude around the rover at ``xy``, with the ground
-        under the rover and at the goal passable (see ``clear_margin_m``)."""
-        cost = self.cost_map(roll, pitch, xy)
-        self._clear_disk(cost, xy)
-        self._clear_disk(cost, self._goal)
+    def _planning_cost(self, roll: float, pitch: float, xy: np.ndarray,
+                       occupied: bool) -> np.ndarray:
+        """The planning map's cost at this attitude around the rover at ``xy``, with the
+        ground at the goal passable, and under the rover what the attitude limit or the
+        inflation closed; impassable ground under it too only when it stands on it
+        (``occupied``) and could not retrace out of it (see ``clear_margin_m``)."""
+        cost = self.costs.cost_map(roll, pitch, xy)
+        self.costs.clear_disk(cost, xy, hazards=occupied)
+        self.costs.clear_disk(cost, self._goal, hazards=True)
         return cost
 
-    def _search(self, cost: np.ndarray, pose: np.ndarray, widened: bool
+    def _search(self, cost: np.ndarray, pose: np.ndarray, widened: bool, occupied: bool
                 ) -> tuple[str, np.ndarray, float, int, str]:
         """Plan on ``cost`` (:meth:`_planning_cost`) with the modes of :meth:`_attempts`
         (``tight`` only when the others found nothing, on the cost of zero attitude):
         (mode, poses (N, 3) or (0, 3), their :meth:`_score`, expansions, message of the
         last failure)."""
-        grid = self._map.grid
+        grid = self.costs.grid
         straight = float(np.hypot(*(self._goal - pose[:2])))
         complete: list[tuple[float, str, np.ndarray]] = []
         partial: list[tuple[str, np.ndarray, float]] = []
         expansions, message = 0, ""
-        reverse_cost = self._reverse_ground(cost, pose[:2])
+        reverse_cost = self.costs.reverse_ground(cost, pose[:2])
         for mode, params in self._attempts(widened):
             if mode == "tight":
                 if complete or partial:
                     break
-                cost = self._planning_cost(0.0, 0.0, pose[:2])
-                reverse_cost = self._reverse_ground(cost, pose[:2])
+                cost = self._planning_cost(0.0, 0.0, pose[:2], occupied)
+                reverse_cost = self.costs.reverse_ground(cost, pose[:2])
             try:
                 result = plan(cost, pose, self._goal, resolution=grid.resolution,
                               origin=grid.origin, planner=self.params.planner, params=params,
@@ -615,76 +414,75 @@ class Navigator:
 
     def _replan(self, obs: dict, reason: str) -> None:
         """Plan for ``reason`` and adopt, keep or recover (see the module docstring)."""
-        p = self.params
         pose, roll, pitch = pose_from_state(obs["state"])
-        cost = self._planning_cost(roll, pitch, pose[:2])
+        blocked = self.costs.footprint_blocked(pose)
+        if blocked:
+            self.events.append(Replan(self._step, reason, "start_occupied",
+                                      message=f"{blocked} footprint points on impassable "
+                                              "ground"))
+            if self._back_out("retrace", reason, pose, to_clear=True):
+                return
+        cost = self._planning_cost(roll, pitch, pose[:2], occupied=blocked > 0)
         t0 = time.perf_counter()
-        widened = reason == "recovery"
-        mode, poses, score, expansions, message = self._search(cost, pose, widened)
+        mode, poses, score, expansions, message = self._search(
+            cost, pose, widened=reason == "recovery", occupied=blocked > 0)
         spent = time.perf_counter() - t0
         self.planning_time_s += spent
         event = Replan(self._step, reason, "failed", mode, expansions=expansions,
                        time_s=spent, message=message)
         self.events.append(event)
-        self._plan_xy = pose[:2].copy()
-        self._map_version = self._map.version
-        self._monitor.reset()
+        self._policy.planned(pose[:2], self.costs.version)
         if len(poses) >= 2:
-            self._failures = 0
-            if (reason in ("distance", "map_update") and self._pursuit is not None
-                    and self._mode == "follow"
-                    and score > (1.0 - p.keep_margin)
-                    * self._score(self._pursuit.remaining_poses(), cost)):
+            self._wait.succeeded()
+            if (self._follower is not None and self._mode == "follow"
+                    and self._policy.keeps(reason, score, self._score(
+                        self._follower.pursuit.remaining_poses(), cost))):
                 event.result = "kept"
+                self._policy.scored(self._follower.pursuit)
                 return
             self._last_mode = mode
             event.result, event.length_m = "new", path_length(poses)
             event.cusps = len(split_at_cusps(poses)) - 1
             self._follow(poses, "follow")
+            self._policy.scored(self._follower.pursuit)
             self._env.set_planned_path(poses[:, :2])
             return
-        if self._start_backout(reason):
+        if self._back_out("retrace", reason, pose):
             return
-        self._failures += 1
-        self._pursuit = None
+        self._follower = None
         self._mode = "wait"
-        self._wait_until = self._step + int(math.ceil(p.retry_after_s / self._dt))
-        self.gave_up = self._failures >= p.give_up_after
+        self._waited_on = self.costs.version
+        self.gave_up = self._wait.fail(self._step)
 
     def _follow(self, poses: np.ndarray, mode: str) -> None:
         self.path = poses
-        self._pursuit = PurePursuit(poses, self._pursuit_params)
+        self._follower = PathFollower(poses, self._pursuit_params, self.params.follower,
+                                      self._estimator, self.costs.side_clearance_m)
         self._mode = mode
-        self._monitor.reset()
+        self._policy.monitor.reset()
 
-    def _start_backout(self, reason: str) -> bool:
-        """Back out along the driven track (``backout_m``), or straight back along the
-        heading when the track is shorter, recording ``reason`` (a stall, or what the
-        failed plan was for); False when no back-out is left or allowed, or the straight
-        way back crosses impassable ground (the track is trusted: the rover drove it)."""
+    # ---- recovery -------------------------------------------------------------------
+    def _straight_back_clear(self, poses: np.ndarray) -> bool:
+        """True when a straight back-out ``poses`` (N, 3) crosses no impassable ground,
+        keeps off the map edge, and crosses only mapped ground beyond ``blind_radius_m``."""
+        far = np.hypot(*(poses[:, :2] - poses[0, :2]).T) > self.params.blind_radius_m
+        return not (self.costs.any_impassable(poses[:, :2], outside_blocks=True)
+                    or self.costs.near_edge(poses[:, :2]) or self.costs.blind(poses[far, :2]))
+
+    def _back_out(self, behaviour: str, reason: str, pose: np.ndarray,
+                  to_clear: bool = False) -> bool:
+        """Start the recovery ``behaviour`` (``retrace`` or ``back_down``) for ``reason``:
+        back along the forward track, ``backout_m`` or (``to_clear``) to the newest pose
+        whose footprint was clear; False when no back-out is left or allowed or none can
+        be driven."""
         p = self.params
         if not p.reverse or self._backouts >= p.max_backouts:
             return False
-        track = np.array(self._track)[::-1]  # newest first
-        driven = np.r_[0.0, np.cumsum(np.hypot(*np.diff(track[:, :2], axis=0).T))]
-        if driven[-1] >= p.backout_m / 2:
-            n = int(np.searchsorted(driven, p.backout_m)) + 1
-            bins = np.floor(driven[:n] / _BACKOUT_SPACING_M)
-            poses = track[:n][np.r_[True, np.diff(bins) > 0]]  # a pose per 0.1 m
-            # the rover came this way, whatever the map now says of it
-            if len(poses) < 2 or not self._map.grid.contains(poses[:, :2]).all():
-                return False
-        else:
-            here = track[0]
-            back = here[:2] - p.backout_m * np.array([math.cos(here[2]), math.sin(here[2])])
-            s = np.linspace(0.0, 1.0, int(p.backout_m / _BACKOUT_SPACING_M) + 1)[:, None]
-            poses = np.c_[here[:2] + s * (back - here[:2]), np.full(len(s), here[2])]
-            far = np.hypot(*(poses[:, :2] - here[:2]).T) > p.blind_radius_m
-            if (self._any_impassable(poses[:, :2], outside_blocks=True)
-                    or self._near_edge(poses[:, :2]) or self._blind(poses[far, :2])):
-                return False
+        poses = self._retrace.to_clear(pose) if to_clear else self._retrace.to_distance(pose)
+        if poses is None:
+            return False
         self._backouts += 1
-        self.events.append(Replan(self._step, reason, "backout",
+        self.events.append(Replan(self._step, reason, "backout", behaviour,
                                   length_m=path_length(poses)))
         self._follow(poses, "backout")
         return True

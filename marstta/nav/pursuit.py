@@ -112,6 +112,20 @@ class _Leg:
         return (float(np.hypot(*d)) < params.end_zone_m
                 and float(np.dot(d, self._end_dir)) >= -params.cusp_tolerance_m)
 
+    def lateral_m(self, xy: np.ndarray) -> float:
+        """Signed distance (m) from ``xy`` to the step that leaves the closest vertex so
+        far, positive when ``xy`` lies left of the leg's direction of travel."""
+        i = min(self.index, len(self.xy) - 2)
+        seg = self.xy[i + 1] - self.xy[i]
+        length = float(np.hypot(*seg))
+        d = xy - self.xy[i]
+        if length < 1e-12:
+            return float(np.hypot(*d))
+        t = float(np.clip(np.dot(d, seg) / length, 0.0, length))
+        off = d - t * seg / length
+        side = 1.0 if seg[0] * d[1] - seg[1] * d[0] >= 0.0 else -1.0
+        return side * float(np.hypot(*off))
+
     def point_at(self, s: float) -> np.ndarray:
         return np.array([np.interp(s, self.s, self.xy[:, 0]), np.interp(s, self.s, self.xy[:, 1])])
 
@@ -152,12 +166,20 @@ class PurePursuit:
         return self._poses[self._starts[self._leg] + self.leg.index:]
 
     def cross_track_m(self, xy: np.ndarray) -> float:
-        """Distance (m) from ``xy`` to the closest point of the current leg ahead."""
+        """Distance (m) from ``xy`` to the current leg ahead: to the step that leaves
+        its closest vertex so far."""
         self.leg.progress(xy)
-        return float(np.hypot(*(self.leg.xy[self.leg.index] - xy)))
+        return abs(self.leg.lateral_m(xy))
 
-    def command(self, pose: np.ndarray) -> np.ndarray:
-        """Action (speed, steering) in [-1, 1] for the rover at ``pose`` (x, y, yaw)."""
+    def command(self, pose: np.ndarray, heading_offset: float = 0.0,
+                curvature_scale: float = 1.0, speed_scale: float = 1.0) -> np.ndarray:
+        """Action (speed, steering) in [-1, 1] for the rover at ``pose`` (x, y, yaw).
+
+        A follower that knows the rover's slip passes it here: ``heading_offset`` (rad)
+        the direction of travel less the facing (the target is steered at with the
+        travel, not the nose), ``curvature_scale`` the command per unit of curvature
+        wanted (1 / the achieved-over-commanded ratio), ``speed_scale`` in (0, 1] a
+        slow-down. The defaults are pure pursuit."""
         pp = self.params
         x, y, yaw = (float(v) for v in pose[:3])
         xy = np.array([x, y])
@@ -166,7 +188,7 @@ class PurePursuit:
         last = self._leg == len(self.legs) - 1
         if not last and leg.reached_end(xy, pp):
             self._leg += 1  # at the cusp: the next leg
-            return self.command(pose)
+            return self.command(pose, heading_offset, curvature_scale, speed_scale)
         if last and leg.reached_end(xy, pp):
             return np.zeros(2, np.float32)  # at the end of the path: stop
         target = leg.point_at(min(s_here + pp.lookahead_m, leg.length_m))
@@ -174,14 +196,15 @@ class PurePursuit:
         dist = math.hypot(dx, dy)
         if dist < 1e-6:
             return np.zeros(2, np.float32)
-        facing = yaw if leg.direction > 0 else yaw + math.pi
+        facing = (yaw if leg.direction > 0 else yaw + math.pi) + heading_offset
         alpha = math.atan2(dy, dx) - facing
         alpha = math.atan2(math.sin(alpha), math.cos(alpha))
-        curvature = 2.0 * math.sin(alpha) / dist
+        curvature = curvature_scale * 2.0 * math.sin(alpha) / dist
         steer = leg.direction * pp.rover.steer_angle(curvature) / pp.rover.max_steer_rad
         steer = max(-1.0, min(1.0, steer))
         speed = pp.cruise_speed + (pp.turn_speed - pp.cruise_speed) * abs(steer)
         if abs(alpha) > math.pi / 2:  # target behind: turn at the slow speed
             speed = pp.turn_speed
         speed *= max(pp.min_speed, min(1.0, (leg.length_m - s_here) / pp.slowdown_m))
+        speed *= speed_scale
         return np.array([leg.direction * speed, steer], np.float32)

@@ -16,7 +16,8 @@ from marstta.envs.perception import GroundTruthMap
 from marstta.envs.terrain import Terrain
 from marstta.nav import Navigator, NavigatorParams
 from marstta.nav.agents import PAPER_MARGINS
-from marstta.nav.navigator import MODES, REASONS, ProgressMonitor
+from marstta.nav.navigator import MODES, REASONS
+from marstta.nav.replan_policy import ProgressMonitor
 from marstta.tta import TTAParams, gep_cost, terrain_features
 
 START = (3.0, 3.0, 0.0)
@@ -45,7 +46,7 @@ def test_the_navigator_analyses_with_its_own_window():
     for name, tta in (("default", TTAParams()), ("wide", wide)):
         nav = Navigator(replace(NavigatorParams(), tta=tta, margins=PAPER_MARGINS))
         nav.reset(block_env(), obs_at(START), {})
-        navs[name] = nav.cost_map(0.0, 0.0)
+        navs[name] = nav.costs.cost_map(0.0, 0.0)
     env = block_env()
     grid = env.perception.grid
     expect = gep_cost(terrain_features(grid[ELEVATION], RES, params=wide), grid[LABEL], wide)
@@ -68,7 +69,7 @@ def test_the_clearance_band_raises_the_cost_near_impassable_cells_only():
     nav = Navigator()
     nav.reset(env, obs_at(START), {})
     m = nav.params.margins
-    cost, base = nav.cost_map(0.0, 0.0), env.perception.grid["cost"]
+    cost, base = nav.costs.cost_map(0.0, 0.0), env.perception.grid["cost"]
     blocked = base >= 1.0
     right = int(np.flatnonzero(blocked[150, 100:-20]).max()) + 100  # the block's right edge
     half = env.rover.width_m / 2
@@ -113,7 +114,8 @@ def test_the_record_explains_every_replan():
 
 def test_a_valid_plan_is_kept_unless_a_much_better_one_appears():
     """Periodic replans on an unchanged map keep the plan (an equal new plan used to
-    replace it); a map update that opens a shorter way is taken."""
+    replace it); a map update that opens a shorter way searches nothing (the path ahead
+    costs no more), and the next periodic replan takes the shorter way."""
     h = np.zeros((200, 300))
     wall(h, 14.0, 15.0, 0.0, 16.0)  # a wall across the way, open at the top
     env = fake_env(h, (27.0, 5.0))
@@ -132,9 +134,35 @@ def test_a_valid_plan_is_kept_unless_a_much_better_one_appears():
                                   resolution=RES), RES)
     grid_map.grid, grid_map.features = flat.grid, flat.features
     grid_map.version += 1
-    nav.act(obs_at(pose), {})
-    assert events(nav, reason="map_update", result="new")
-    assert nav.path[:, 1].max() < 12.0
+    plans = len(nav.events)
+    pose = bicycle_step(pose, nav.act(obs_at(pose), {}), env.rover)
+    assert len(nav.events) == plans and not events(nav, reason="map_update")
+    for _ in range(80):  # to the next replan distance
+        pose = bicycle_step(pose, nav.act(obs_at(pose), {}), env.rover)
+        if nav.path is not first:
+            break
+    assert events(nav, reason="distance", result="new")
+    assert nav.path[:, 1].max() < 12.0  # heads for the goal, not round the wall
+
+
+def test_a_map_update_that_raises_the_cost_ahead_replans():
+    """A wall appears just beside the line ahead: not on it (nothing is blocked), but the
+    line now runs in the wall's clearance band, so the path ahead costs more per metre
+    and the map update searches again."""
+    h = np.zeros((200, 300))
+    env = fake_env(h, (27.0, 5.0))
+    nav = Navigator()
+    nav.reset(env, obs_at((3.0, 5.0, 0.0)), {})
+    wall(h, 8.0, 20.0, 5.9, 8.0)
+    grid_map = env.perception
+    walled = GroundTruthMap(Terrain(height=h, labels=grid_map.grid[LABEL], resolution=RES),
+                            RES)
+    assert (walled.grid["cost"][50, :] < 1.0).all()  # the line itself stays passable
+    grid_map.grid, grid_map.features = walled.grid, walled.features
+    grid_map.version += 1
+    nav.act(obs_at((3.5, 5.0, 0.0)), {})
+    assert events(nav, reason="map_update")
+    assert not events(nav, reason="blocked")
 
 
 def test_a_map_update_that_blocks_the_path_ahead_replans():
@@ -190,13 +218,13 @@ def test_the_attitude_limit_holds_around_the_rover_only():
     nav = Navigator()
     nav.reset(env, obs_at((10.0, 5.0, 0.0)), {})
     roll = math.radians(7.0)
-    local = nav.cost_map(roll, 0.0, np.array([10.0, 5.0]))
-    whole = nav.cost_map(roll, 0.0)
+    local = nav.costs.cost_map(roll, 0.0, np.array([10.0, 5.0]))
+    whole = nav.costs.cost_map(roll, 0.0)
     cells = (slice(40, 60), slice(210, 240))  # on the ramp
-    assert (nav.cost_map(0.0, 0.0)[cells] < 1.0).all()
+    assert (nav.costs.cost_map(0.0, 0.0)[cells] < 1.0).all()
     assert (whole[cells] >= 1.0).all()
     assert (local[cells] < 1.0).all()
-    beside = nav.cost_map(roll, 0.0, np.array([22.0, 5.0]))
+    beside = nav.costs.cost_map(roll, 0.0, np.array([22.0, 5.0]))
     assert (beside[cells] >= 1.0).mean() > 0.5
     nav.reset(env, obs_at((10.0, 5.0, 0.0), roll=roll), {})
     assert events(nav, reason="start", result="new")
@@ -230,8 +258,7 @@ def test_the_final_approach_has_hysteresis():
     grid_map.grid, grid_map.features = blocked.grid, blocked.features
     grid_map.version += 1
     nav.act(obs_at((10.5, 10.0, 0.0)), {})
-    assert events(nav, reason="approach", result="new") or events(nav, reason="approach",
-                                                                  result="failed")
+    assert [e for e in events(nav, reason="approach") if e["result"] != "approach"]
 
 
 def ring_env():
@@ -244,6 +271,9 @@ def ring_env():
 
 
 def test_recovery_is_bounded_then_the_navigator_gives_up():
+    """No path to the goal: the rover backs out straight (it never drove a plan), and
+    each back-out goes on from where the last ended, never back over it: from x = 5 to
+    3, then 1; a third would leave the map. Then it retries and gives up."""
     env = ring_env()
     nav = Navigator()
     p = nav.params
@@ -252,14 +282,19 @@ def test_recovery_is_bounded_then_the_navigator_gives_up():
     record = nav.stats()["events"]
     backouts = [e for e in record if e["result"] == "backout"]
     failed = [e for e in record if e["result"] == "failed"]
-    assert len(backouts) == p.max_backouts
-    assert len(failed) == p.max_backouts + p.give_up_after
+    assert len(backouts) == 2 < p.max_backouts
+    assert all(e["mode"] == "retrace" for e in backouts)
+    ends = [trace[e["step"], 0] for e in record if e["reason"] == "recovery"
+            and e["result"] == "failed"]
+    assert len(ends) == 2 and ends[0] == pytest.approx(3.0, abs=0.3)
+    assert ends[1] == pytest.approx(1.0, abs=0.3)  # on from the first, not back over it
+    assert len(failed) == len(backouts) + p.give_up_after
     assert any(e["reason"] == "recovery" and e["mode"] == "" for e in failed)
     retries = [e["step"] for e in failed if e["reason"] == "retry"]
     assert len(retries) == p.give_up_after - 1
     assert min(np.diff([failed[-p.give_up_after]["step"], *retries])) >= p.retry_after_s / 0.2
     assert len(trace) < 2000
-    assert trace[:, 0].min() < 5.0 - 0.8 * p.backout_m  # it did back out
+    assert trace[:, 0].min() < 5.0 - 1.8 * p.backout_m  # it did back out, twice
 
 
 def test_the_forward_only_navigator_never_reverses():
@@ -323,7 +358,8 @@ def test_a_straight_back_out_stays_off_unseen_ground_and_the_map_margin():
         nav = Navigator(NavigatorParams(blind_radius_m=0.5))  # the 2 m back-out reaches past
         nav.reset(env, obs_at((x, 10.0, 0.0)), {})
         # a 2 m straight back-out from x = 2.5 would end 0.5 m from the edge (margin 1 m)
-        assert nav._start_backout("stall") is expect, (unseen_x, x)
+        assert nav._back_out("retrace", "stall", np.array([x, 10.0, 0.0])) is expect, (
+            unseen_x, x)
 
 
 def test_the_tight_mode_answers_only_when_the_others_fail(monkeypatch):
