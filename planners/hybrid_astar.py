@@ -530,6 +530,23 @@ def _primitives(params: PlannerParams) -> Primitives:
     return build_primitives(params)
 
 
+def footprint_on(cm: CostMap, params: PlannerParams) -> Footprint:
+    """The rover's :class:`Footprint` (``params.rover`` and its margins) on ``cm``."""
+    obst = cm.obstacles(params.footprint_cell_m)
+    fine, coarse = _tables(params, cm.resolution, obst.block)
+    return Footprint(params.footprint_radius_m, *disc_cover(*params.footprint_half_m), obst,
+                     fine, coarse)
+
+
+def start_collides(cm: CostMap, pose: tuple[float, float, float],
+                   params: PlannerParams) -> bool:
+    """True when the search's footprint check fails at ``pose`` (x, y, yaw) on ``cm``:
+    a plan from there would fail at once (the check is conservative by about two cells)."""
+    return bool(footprint_collides(float(pose[0]), float(pose[1]), float(pose[2]),
+                                   cm.resolution, cm.origin[0], cm.origin[1],
+                                   footprint_on(cm, params)))
+
+
 @functools.lru_cache(maxsize=16)
 def _tables(params: PlannerParams, resolution: float, block: int) -> tuple[SpanTable, SpanTable]:
     half_len, half_wid = params.footprint_half_m
@@ -562,14 +579,10 @@ def plan_hybrid(cm: CostMap, start: np.ndarray, goal: np.ndarray, has_goal_yaw: 
     impassable, same grid); None: the same as forward legs."""
     t0 = time.perf_counter()
     res, (ox, oy) = cm.resolution, cm.origin
-    obst = cm.obstacles(params.footprint_cell_m)
-    fine, coarse = _tables(params, res, obst.block)
-    disc = disc_cover(*params.footprint_half_m)
-    fp = Footprint(params.footprint_radius_m, *disc, obst, fine, coarse)
+    fp = footprint_on(cm, params)
     fp_rev, rev_cost = fp, cm.cost
     if reverse_map is not None:
-        fp_rev = Footprint(params.footprint_radius_m, *disc,
-                           reverse_map.obstacles(params.footprint_cell_m), fine, coarse)
+        fp_rev = footprint_on(reverse_map, params)
         rev_cost = reverse_map.cost
     grid = MapGrid(cm.cost, res, ox, oy, rev_cost)
     t1 = time.perf_counter()

@@ -173,8 +173,8 @@ class Navigator:
                                 clear=self._straight_back_clear,
                                 on_map=lambda poses: bool(
                                     self.costs.grid.contains(poses[:, :2]).all()),
-                                footprint_clear=lambda pose: self.costs.footprint_blocked(
-                                    pose) == 0)
+                                footprint_clear=lambda pose: not self.costs.footprint_occupied(
+                                    pose, self._planner_params))
         self._wait = WaitRetry(int(math.ceil(p.retry_after_s / self._dt)), p.give_up_after)
         self._tracking = TrackingRecord()
         self.gave_up = False
@@ -415,17 +415,16 @@ class Navigator:
     def _replan(self, obs: dict, reason: str) -> None:
         """Plan for ``reason`` and adopt, keep or recover (see the module docstring)."""
         pose, roll, pitch = pose_from_state(obs["state"])
-        blocked = self.costs.footprint_blocked(pose)
-        if blocked:
+        occupied = self.costs.footprint_occupied(pose, self._planner_params)
+        if occupied:
             self.events.append(Replan(self._step, reason, "start_occupied",
-                                      message=f"{blocked} footprint points on impassable "
-                                              "ground"))
+                                      message="the footprint touches impassable ground"))
             if self._back_out("retrace", reason, pose, to_clear=True):
                 return
-        cost = self._planning_cost(roll, pitch, pose[:2], occupied=blocked > 0)
+        cost = self._planning_cost(roll, pitch, pose[:2], occupied)
         t0 = time.perf_counter()
         mode, poses, score, expansions, message = self._search(
-            cost, pose, widened=reason == "recovery", occupied=blocked > 0)
+            cost, pose, widened=reason == "recovery", occupied=occupied)
         spent = time.perf_counter() - t0
         self.planning_time_s += spent
         event = Replan(self._step, reason, "failed", mode, expansions=expansions,

@@ -4,7 +4,8 @@
 analysis settings (cached per map version), applies the eq 11 attitude limit around the
 rover, the map-edge band, the inflation and the clearance band of
 :mod:`marstta.planners.margins`, and answers the navigator's questions of the ground:
-is a point impassable, never seen, near the edge; is a footprint clear; how far is the
+is a point impassable, never seen, near the edge; would a plan's start footprint
+fail; how far is the
 rover's side from impassable ground.
 """
 
@@ -18,14 +19,14 @@ from scipy.ndimage import binary_dilation
 
 from marstta.core.grid import ELEVATION, LABEL
 from marstta.core.rover import RoverSpec
+from marstta.planners import PlannerParams
+from marstta.planners.costmap import get_cost_map
 from marstta.planners.distance import edt
+from marstta.planners.hybrid_astar import start_collides
 from marstta.planners.margins import clearance_cost, edge_band
 from marstta.tta import MAX_PASSABLE_COST, TerrainFeatures, gep_cost, terrain_features
 
 from .params import NavigatorParams
-
-#: Spacing (m) of the points that sample a footprint for :meth:`PlanningMap.footprint_blocked`.
-_FOOTPRINT_STEP_M = 0.05
 
 
 class PlanningMap:
@@ -178,18 +179,14 @@ class PlanningMap:
         row, col = self.grid.world_to_cell(xy).T
         return bool(unseen[row, col].any())
 
-    def footprint_blocked(self, pose: np.ndarray) -> int:
-        """The number of sample points (every 5 cm) of the rover's footprint rectangle at
-        ``pose`` (x, y, yaw) on impassable ground (zero attitude) or off the map."""
-        half_l, half_w = self.rover.length_m / 2, self.rover.width_m / 2
-        u = np.arange(-half_l, half_l + 1e-9, _FOOTPRINT_STEP_M)
-        v = np.arange(-half_w, half_w + 1e-9, _FOOTPRINT_STEP_M)
-        uu, vv = (a.ravel() for a in np.meshgrid(u, v))
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        pts = np.c_[pose[0] + c * uu - s * vv, pose[1] + s * uu + c * vv]
-        inside = self.grid.contains(pts)
-        row, col = self.grid.world_to_cell(pts[inside]).T
-        return int((~inside).sum() + (self.zero_attitude_cost()[row, col] >= 1.0).sum())
+    def footprint_occupied(self, pose: np.ndarray, params: PlannerParams) -> bool:
+        """True when the planner's own footprint check (``params``: its rover and margins)
+        fails at ``pose`` (x, y, yaw) on impassable ground (zero attitude) or the map
+        edge band: a plan from there would fail at once."""
+        cost = edge_band(self.zero_attitude_cost(), self.grid.resolution, self.map_margin_m,
+                         self.rover)
+        cm = get_cost_map(cost, self.grid.resolution, tuple(self.grid.origin))
+        return start_collides(cm, tuple(pose[:3]), params)
 
     def side_clearance_m(self, xy: np.ndarray) -> float:
         """Distance (m) from the side of the rover centred at ``xy`` (2,) to the nearest

@@ -299,17 +299,21 @@ def test_heap_pops_in_key_order_with_its_items(seed):
     assert size == len(pending)
 
 
-@settings(max_examples=10, deadline=None)
-@given(seed=st.integers(0, 2**31 - 1))
-def test_dubins_shot_score_is_its_cost_over_every_sample(seed):
-    # score_shot checks some poses out of order: its verdict and cost must be those of
-    # checking every sample in order
-    rng = np.random.default_rng(seed)
+def test_dubins_shot_score_is_its_cost_over_every_sample():
+    """score_shot checks some poses out of order: its verdict and cost must be those of
+    checking every sample in order. Ten fixed maps of 60 shots each (random seeds let
+    a map with no free shot fail the check that both verdicts were drawn)."""
+    verdicts = set()
+    for seed in range(10):
+        _check_shots(np.random.default_rng(seed), verdicts)
+    assert verdicts == {True, False}  # both kinds of shot were drawn
+
+
+def _check_shots(rng: np.random.Generator, verdicts: set) -> None:
     res, rho, max_steer, step, ds, every = 0.05, 1.5, 0.3, 0.2, 0.05, 3
     cost = (0.5 * rng.random((200, 200))).astype(np.float32)
     cost[rng.random(cost.shape) < 0.0002] = 1.0
     fp = footprint_args(cost, res)
-    verdicts = set()
     for _ in range(60):
         x, y, gx, gy = rng.uniform(1.0, 9.0, 4)
         yaw, gyaw = rng.uniform(-math.pi, math.pi, 2)
@@ -336,4 +340,3 @@ def test_dubins_shot_score_is_its_cost_over_every_sample(seed):
                     prev = phi
             terrain = (l0 + l1 + l2) / n * (n + cells.sum(dtype=np.float64))
             assert c == pytest.approx(steer + terrain, rel=1e-12)
-    assert verdicts == {True, False}  # both kinds of shot were drawn
