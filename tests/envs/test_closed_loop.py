@@ -16,6 +16,7 @@ from marstta.core.classes import TerrainClass
 from marstta.envs.soils import SAND_KINDS_KEY
 from marstta.envs.terrain import Terrain
 from marstta.nav.agents import available_agents, make_agent, register_agent
+from marstta.nav.follower import FollowerParams
 
 RES = 0.05
 START, GOAL = (3.0, 12.0, 0.0), (33.0, 12.0)
@@ -88,6 +89,59 @@ def test_geometry_only_drives_into_the_sand_and_sticks(sand_runs):
         assert r["max_sinkage_m"] > 0.03, r["max_sinkage_m"]
         assert r["mean_slip"] > gep_slip, (r["mean_slip"], gep_slip)
     sand_runs["hybrid_geom"].require(check, "sticks in the sand")
+
+
+SLOPE_SAND_Y = 10.0
+
+
+def side_slope_beside_sand(slope_deg: float = 9.5) -> Terrain:
+    """36 x 24 m of Mars soil on a side slope rising along +y by ``slope_deg`` (under the
+    10 deg slope threshold), drift sand on the whole width downhill of y = 10 m."""
+    ny, nx = int(24 / RES), int(36 / RES)
+    y = (np.arange(ny) + 0.5) * RES
+    labels = np.full((ny, nx), TerrainClass.SOIL, np.uint8)
+    labels[y < SLOPE_SAND_Y] = TerrainClass.SAND
+    height = np.tile((y[:, None] - 12.0) * np.tan(np.radians(slope_deg)), (1, nx))
+    return Terrain(height=height, labels=labels, resolution=RES,
+                   metadata={SAND_KINDS_KEY: "drift"})
+
+
+def drifting_runs(compensate: bool, members) -> Family:
+    """hybrid_gep turning onto a goal 0.8 m (centre) above the sand's edge, the rover
+    sliding downhill toward it all the way."""
+    env = gym.make("MarsTTA-v0", edge_margin_m=1.0)
+    terrain = side_slope_beside_sand()
+    follower = FollowerParams(compensate=compensate)
+    try:
+        return Family.run(f"side slope, compensate={compensate}", members, lambda dyaw: rollout(
+            env, make_agent("hybrid_gep", follower=follower), seed=0, options={
+                "terrain": terrain, "start": perturbed((3.0, SLOPE_SAND_Y + 2.0, 0.3), dyaw),
+                "goal": (33.0, SLOPE_SAND_Y + 0.8)}))
+    finally:
+        env.close()
+
+
+def wheels_off_sand(r) -> float:
+    """The least clearance (m) of the rover's side from the sand over the trajectory."""
+    return float(np.array(r["trajectory"])[:, 1].min() - 0.5 - SLOPE_SAND_Y)
+
+
+def test_a_rover_drifting_toward_sand_on_a_side_slope_stays_clear():
+    """The follower estimates the downhill slide from the rover's motion and steers its
+    travel, not its nose, along the plan: it reaches the goal with its side 0.17 m from the
+    sand. Without the compensation the rover settles 0.2 m downhill of its plan, puts its
+    wheels in the sand (-0.1 m) and ends ``no_path``: the check can fail.
+
+    Pass rate: 20/20 start-yaw offsets on AMD EPYC (``MARSTTA_FAMILY=20``, 2026-12-22)."""
+    def stays_clear(r):
+        assert r["outcome"] == "success", r["outcome"]
+        assert wheels_off_sand(r) > 0.05, wheels_off_sand(r)
+        assert r["max_sinkage_m"] < 0.02, r["max_sinkage_m"]
+
+    def drifts_in(r):
+        assert wheels_off_sand(r) < 0.0, wheels_off_sand(r)
+    drifting_runs(True, yaw_offsets(3)).require(stays_clear, "stays clear of the sand")
+    drifting_runs(False, yaw_offsets(1)).require(drifts_in, "pure pursuit drifts in")
 
 
 def test_hybrid_gep_reaches_the_goal_on_the_easy_preset():

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from kinematic import RES, bicycle_step, drive, fake_env, obs_at
 
+from marstta.core.classes import TerrainClass
 from marstta.core.grid import ELEVATION, LABEL
 from marstta.core.rover import RoverSpec
 from marstta.envs.perception import GroundTruthMap
@@ -406,3 +407,97 @@ def test_bad_params():
         NavigatorParams(reverse=1)
     with pytest.raises(ValueError, match="max_backouts"):
         NavigatorParams(max_backouts=-1)
+
+
+def sand_beside_env():
+    """Flat soil, the goal 24 m ahead along y = 5, sand from y = 6.5 to 9 beside the way."""
+    h = np.zeros((200, 300))
+    labels = np.full(h.shape, TerrainClass.SOIL, np.uint8)
+    labels[65:90, 80:220] = TerrainClass.SAND
+    return fake_env(h, (27.0, 5.0), labels=labels)
+
+
+def test_a_start_on_sand_retraces_out_and_never_plans_from_inside():
+    """The rover slides sideways onto the sand (0.08 m per step, as on a side slope): the
+    deviation replan finds its footprint on impassable ground, records ``start_occupied``,
+    retraces the slide to the newest pose whose footprint was clear and plans from there;
+    no plan is searched from the sand and the rover reaches the goal."""
+    env = sand_beside_env()
+    nav = Navigator()
+    pose = np.array([3.0, 5.0, 0.0])
+    nav.reset(env, obs_at(pose), {})
+    for step in range(1500):
+        action = nav.act(obs_at(pose), {})
+        pose = bicycle_step(pose, action, env.rover)
+        if 60 <= step < 80 and not events(nav, result="start_occupied"):
+            pose = pose + [0.0, 0.08, 0.0]  # the slide
+        if np.hypot(*(env.goal - pose[:2])) < 0.5 or nav.gave_up:
+            break
+    record = nav.stats()["events"]
+    kinds = [(e["reason"], e["result"], e["mode"]) for e in record]
+    i = kinds.index(("deviation", "start_occupied", ""))
+    assert kinds[i + 1] == ("deviation", "backout", "retrace")
+    assert kinds[i + 2][0] == "recovery" and kinds[i + 2][1] == "new"
+    assert not any(e["message"].startswith("the footprint at the start") for e in record)
+    assert np.hypot(*(env.goal - pose[:2])) < 0.5
+
+
+def test_a_second_back_out_does_not_undo_the_first():
+    """A stall backs the rover out 2 m along the track it drove; the map then closes
+    round the goal, the recovery plan fails, and the second back-out goes on back along
+    the forward track (x 10 -> 8), never forward over the first (the old track held the
+    back-out itself, and the second back-out drove it forward into the hazard again)."""
+    env = ring_env()
+    open_map = fake_env(np.zeros((200, 300)), (22.0, 10.0)).perception
+    closed = env.perception
+    env.perception = open_map
+    nav = Navigator()
+    pose = np.array([3.0, 10.0, 0.0])
+    nav.reset(env, obs_at(pose), {})
+    trace, walled = [pose], False
+    for _ in range(900):
+        action = nav.act(obs_at(pose), {})
+        if nav._mode == "backout" or pose[0] < 12.0:  # stuck from x = 12 on
+            pose = bicycle_step(pose, action, env.rover)
+        trace.append(pose)
+        if events(nav, result="backout") and not walled:
+            open_map.grid, open_map.features = closed.grid, closed.features
+            open_map.version += 1  # the goal is walled in: the recovery plan fails
+            walled = True
+        if len(events(nav, result="backout")) == 3 or nav.gave_up:
+            break
+    outs = events(nav, result="backout")
+    assert len(outs) >= 2 and all(e["mode"] == "retrace" for e in outs)
+    trace = np.array(trace)
+    first_end = trace[outs[1]["step"], 0]
+    assert first_end == pytest.approx(12.0 - nav.params.backout_m, abs=0.3)
+    second = trace[outs[1]["step"]:outs[2]["step"] if len(outs) > 2 else None, 0]
+    assert second.max() <= first_end + 0.05  # never forward again
+    assert second[-1] == pytest.approx(first_end - nav.params.backout_m, abs=0.3)
+
+
+def test_an_attitude_over_the_limit_stops_and_backs_down():
+    """A roll over ``attitude_limit_deg`` held for ``attitude_time_s`` while following:
+    the rover stops going on and backs down its track (recovery ``back_down``) before
+    any plan is made at that roll; a shorter spike does nothing."""
+    env = fake_env(np.zeros((200, 300)), (27.0, 5.0))
+    nav = Navigator()
+    p = nav.params
+    pose = np.array([3.0, 5.0, 0.0])
+    nav.reset(env, obs_at(pose), {})
+    over = math.radians(p.attitude_limit_deg + 2.0)
+    hold = int(math.ceil(p.attitude_time_s / 0.2))
+    trace = [pose]
+    for step in range(120):
+        roll = over if 40 <= step < 40 + hold - 1 or step >= 80 else 0.0
+        pose = bicycle_step(pose, nav.act(obs_at(pose, roll=roll), {}), env.rover)
+        trace.append(pose)
+        if events(nav, result="backout"):
+            break
+    down = events(nav, result="backout")
+    assert down and down[0]["reason"] == "attitude" and down[0]["mode"] == "back_down"
+    assert down[0]["step"] == 80 + hold  # the spike at step 40 was too short
+    for _ in range(20):
+        pose = bicycle_step(pose, nav.act(obs_at(pose), {}), env.rover)
+        trace.append(pose)
+    assert trace[-1][0] < trace[len(trace) - 21][0] - 0.5  # it drives back down
