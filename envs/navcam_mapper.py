@@ -66,9 +66,11 @@ class NavcamMapperParams:
     ``draw_margin_m`` 3.0: the Navcam draws the terrain to ``stereo.max_range_m`` plus
     this depth (m; the margin keeps the matching windows and SGBM's paths near the range
     limit on the same ground as with everything drawn), unless ``navcam.draw_range_m``
-    is set; None draws to the horizon. ``panorama_frames`` 8: the captures of a
-    :meth:`NavcamMapper.survey`, the mast turned 360 / n degrees between them (8 x 45
-    degrees: the 45 degree field of view all round); 1: straight ahead only.
+    is set; None draws to the horizon. ``panorama_frames``: the captures of a
+    :meth:`NavcamMapper.survey`, the mast turned 360 / n degrees between them; None (the
+    default) takes as many as leave no unseen strip between frames beyond
+    ``panorama_near_m`` 2.0 from the mast (:meth:`NavcamMapper.panorama_frames`; the
+    navigator's blind radius), 1 looks straight ahead only.
     """
 
     resolution_m: float = 0.05
@@ -79,11 +81,14 @@ class NavcamMapperParams:
     oracle_labels: str | None = None
     rover_clearance_m: float = 1.0
     draw_margin_m: float | None = 3.0
-    panorama_frames: int = 8
+    panorama_frames: int | None = None
+    panorama_near_m: float = 2.0
 
     def __post_init__(self) -> None:
         positive("resolution_m", self.resolution_m)
-        integer_at_least("panorama_frames", self.panorama_frames, 1)
+        if self.panorama_frames is not None:
+            integer_at_least("panorama_frames", self.panorama_frames, 1)
+        positive("panorama_near_m", self.panorama_near_m)
         positive("rover_clearance_m", self.rover_clearance_m)
         if self.draw_margin_m is not None:
             non_negative("draw_margin_m", self.draw_margin_m)
@@ -149,11 +154,53 @@ class NavcamMapper:
         """The rover pose the mapper believes: the true pose with the current drift."""
         return world_from_rover @ self._drift
 
+    def panorama_frames(self) -> int:
+        """The captures of a survey: ``panorama_frames`` when set, else the fewest that
+        map the ground all round from ``panorama_near_m`` to the stereo's range.
+
+        A frame maps only what both cameras see. The cameras sit half a baseline either
+        side of the mast axis, so neighbouring frames' edges are parallel when the mast
+        turns by the full field of view (45 deg), and leave a strip about a baseline wide
+        unseen; the frames must overlap by the angle that closes the strip at
+        ``panorama_near_m``. Checked in the ground plane on rings of points (the camera's
+        tilt only widens what it sees near the rover)."""
+        p = self.params
+        if p.panorama_frames is not None:
+            return p.panorama_frames
+        rig = self.rig
+        f, cx = float(rig.K[0, 0]), float(rig.K[0, 2])
+        half = math.atan(min(cx, rig.width - 1 - cx) / f)  # horizontal half field, rad
+        offset = np.eye(4)
+        offset[0, 3] = rig.baseline_m
+        cameras = (rig.rover_from_left, rig.rover_from_left @ offset)
+        mast = self.renderer.mast_pose(0.0)  # identity: the unpanned rig
+        centre = (cameras[0][:2, 3] + cameras[1][:2, 3]) / 2
+        angle = np.radians(np.arange(0.0, 360.0, 0.25))
+        radius = np.linspace(p.panorama_near_m, p.stereo.max_range_m, 8)
+        ring = centre + (radius[:, None, None]
+                         * np.stack([np.cos(angle), np.sin(angle)], axis=-1)).reshape(-1, 2)
+        for n in range(1, 65):
+            seen = np.zeros(len(ring), bool)
+            for k in range(n):
+                turn = self.renderer.mast_pose(2.0 * math.pi * k / n) @ mast
+                both = np.ones(len(ring), bool)
+                for cam in cameras:
+                    pose = turn @ cam
+                    axis = pose[:2, 2] / max(float(np.hypot(*pose[:2, 2])), 1e-12)
+                    d = ring - pose[:2, 3]
+                    cos = (d @ axis) / np.maximum(np.hypot(*d.T), 1e-12)
+                    both &= cos > math.cos(half)
+                seen |= both
+            if seen.all():
+                return n
+        raise ValueError(f"no panorama of up to 64 frames maps the ground beyond "
+                         f"{p.panorama_near_m} m")
+
     def survey(self, labeller: Labeller | None = None) -> GridMap:
-        """A panorama, as a rover takes before a traverse: ``panorama_frames`` captures
-        (:meth:`update`), the mast turned from straight ahead by equal steps all round.
-        Returns :attr:`grid`."""
-        n = self.params.panorama_frames
+        """A panorama, as a rover takes before a traverse: :meth:`panorama_frames`
+        captures (:meth:`update`), the mast turned from straight ahead by equal steps all
+        round. Returns :attr:`grid`."""
+        n = self.panorama_frames()
         for k in range(n):
             self.update(labeller, pan_rad=math.remainder(2.0 * math.pi * k / n, 2.0 * math.pi))
         return self.grid

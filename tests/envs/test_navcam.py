@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from navcam_scenes import NAVCAM, PIXELS, TEXEL_M, blocks, centres, compile_scene, flat, place
@@ -334,6 +335,45 @@ def test_a_mast_survey_maps_the_ground_all_round(strip_scene):
     np.testing.assert_allclose(back[:2, 2], -ahead[:2, 2], atol=1e-12)
     with pytest.raises(ValueError, match="panorama_frames"):
         NavcamMapperParams(panorama_frames=0)
+
+
+def worst_sector(grid, x0: float, y0: float, r0: float = 2.5, r1: float = 5.0) -> float:
+    """The largest share of unmapped cells in a 2 degree sector of the ring between r0 and
+    r1 metres of (x0, y0): near 1 where a strip between frames went unseen."""
+    rows, cols = np.mgrid[:grid.shape[0], :grid.shape[1]]
+    x = grid.origin[0] + (cols + 0.5) * grid.resolution
+    y = grid.origin[1] + (rows + 0.5) * grid.resolution
+    dist = np.hypot(x - x0, y - y0)
+    ring = (dist > r0) & (dist < r1)
+    sector = (np.degrees(np.arctan2(y - y0, x - x0)) % 360.0 // 2.0).astype(int)
+    unseen = grid["count"] == 0
+    return max(float(unseen[ring & (sector == k)].mean()) for k in range(180))
+
+
+def test_the_survey_leaves_no_unseen_strip():
+    """The env's survey takes as many frames as close the strips between them (11 at the
+    env's Navcam): no 2 degree sector between 2.5 and 5 m of the rover goes unmapped
+    (measured: at most 0.33 of a sector's cells, the stereo's sampling holes). Eight 45
+    degree frames (the old default) leave a strip about a baseline wide unseen between
+    each pair (a sector 0.70 unmapped): the cameras sit either side of the mast axis, so
+    the frames' edges run parallel."""
+    env = gym.make("MarsTTA-v0", difficulty="medium", perception="navcam",
+                   classifier="oracle")
+    try:
+        worst = {}
+        for frames in (None, 8):
+            env.reset(seed=3)
+            base = env.unwrapped
+            m = base.perception.mapper
+            if frames is not None:
+                m.params = replace(m.params, panorama_frames=frames)
+                m.reset()
+                m.survey()
+            worst[frames] = (m.panorama_frames(), worst_sector(m.grid, *base.rover_pose()[:2]))
+    finally:
+        env.close()
+    assert worst[None][0] > 8 and worst[None][1] < 0.5, worst
+    assert worst[8][1] > 0.6, worst
 
 
 def constant(cls: int):
