@@ -24,6 +24,7 @@ from marstta.nav.agents import Agent, make_agent
 from marstta.planners import PlannerParams, plan
 
 from .provenance import config_hash
+from .stats import CROSS_TRACK_FIELDS
 
 #: Trajectory points are stored every this many control steps.
 TRACE_EVERY = 5
@@ -142,6 +143,7 @@ def rollout(env: Any, agent: Agent, seed: int, options: dict | None = None) -> d
         "mean_sinkage_m": float(np.mean(sinks)) if sinks else 0.0,
         "max_sinkage_m": max_sink,
         "curvature_tracking": tracking.ratio,
+        **{key: stats.get("tracking", {}).get(key) for key in CROSS_TRACK_FIELDS},
         "planning_time_s": float(stats.get("planning_time_s", 0.0)),
         "replans": int(stats.get("replans", 0)),
         "replan_events": list(stats.get("events", [])),

@@ -7,15 +7,15 @@ import math
 from pathlib import Path
 from typing import Any
 
-from .stats import MEANS, OUTCOMES, aggregate
+from .stats import CROSS_TRACK_FIELDS, MEANS, OUTCOMES, aggregate
 
 #: Episode fields written to the CSV, in order (lists and dicts are left out).
 CSV_FIELDS = ("key", "agent", "seed", "difficulty", "perception", "status", "outcome",
               "success", "collisions", "rolled_over", "entrapped", "time_to_goal_s",
               "sim_time_s", "path_length_m", "reference_length_m", "straight_line_m",
               "final_distance_m", "mean_slip", "mean_sinkage_m", "max_sinkage_m",
-              "curvature_tracking", "planning_time_s", "replans", "steps", "wall_time_s",
-              "error", "version", "commit", "changes", "config_hash")
+              "curvature_tracking", *CROSS_TRACK_FIELDS, "planning_time_s", "replans", "steps",
+              "wall_time_s", "error", "version", "commit", "changes", "config_hash")
 
 
 def write_csv(records: list[dict[str, Any]], path: Path) -> Path:

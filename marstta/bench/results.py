@@ -180,18 +180,26 @@ def failure_table(records: list[dict], agents: tuple[str, ...] = ("hybrid_gep", 
 
 
 def replan_table(records: list[dict]) -> str:
-    """Why the navigators planned, which mode answered, what recovery did."""
+    """Why the navigators planned, which mode answered, what recovery did, how closely
+    the rover followed."""
     lines = ["| agent | episodes | plans per episode | reasons (share of plans) | answered by "
-             "(share of adopted plans) | kept | failed | back-outs | cusps per adopted plan |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "(share of adopted plans) | kept | failed | occupied starts | back-outs "
+             "(by behaviour) | cusps per adopted plan | cross-track p90, median / worst "
+             "episode (m) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in replan_summary(records):
         n_plans = sum(row["reasons"].values()) or 1
         n_new = sum(row["modes"].values()) or 1
         reasons = ", ".join(f"{k} {100 * v / n_plans:.0f} %" for k, v in row["reasons"].items())
         modes = ", ".join(f"{k} {100 * v / n_new:.0f} %" for k, v in row["modes"].items())
+        recoveries = ", ".join(f"{k} {v}" for k, v in row["recoveries"].items())
+        xt = row["cross_track_p90_m"]
+        tracking = "n/a" if xt is None else f"{xt[0]:.2f} / {xt[1]:.2f}"
         lines.append(f"| {row['agent']} | {row['episodes']} | {row['plans_per_episode']:.1f} "
                      f"| {reasons} | {modes} | {row['kept']} | {row['failed']} | "
-                     f"{row['backouts']} | {row['mean_cusps']:.1f} |")
+                     f"{row['start_occupied']} | {row['backouts']}"
+                     f"{f' ({recoveries})' if recoveries else ''} | {row['mean_cusps']:.1f} "
+                     f"| {tracking} |")
     return "\n".join(lines)
 
 

@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 from scipy import stats as sps
 
+#: The follower's cross-track error of an episode (m; None for agents without a path).
+CROSS_TRACK_FIELDS = ("cross_track_p50_m", "cross_track_p90_m", "cross_track_max_m")
 #: Ways an episode ends, in display order: the episode's ``outcome``
 #: (:func:`marstta.bench.episode.rollout`), or the runner's ``status`` when the episode
 #: could not finish (``error``, ``worker_died``). Every record counts under exactly one.
@@ -113,10 +115,25 @@ def aggregate(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
 PLAN_RESULTS = ("new", "kept", "failed")
 
 
+def _count(keys) -> dict[str, int]:
+    counts: dict[str, int] = defaultdict(int)
+    for k in keys:
+        counts[k] += 1
+    return counts
+
+
+def _median_and_max(values: list[float | None]) -> tuple[float, float] | None:
+    """(median, max) of the values that are not None; None when none is."""
+    known = [v for v in values if v is not None]
+    return (float(np.median(known)), float(np.max(known))) if known else None
+
+
 def replan_summary(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Per agent with a replan record (``replan_events``, :mod:`marstta.nav.navigator`):
     episodes, plans per episode, the share of plans by reason and by answering mode,
-    plans kept, back-outs, failed plans, and the mean cusps of adopted plans."""
+    plans kept, failed plans, occupied starts, back-outs by recovery behaviour (the
+    ``mode`` of a ``backout`` entry), the mean cusps of adopted plans, and the median and
+    largest of the episodes' p90 cross-track error (m; None without tracking)."""
     by_agent: dict[str, list[dict[str, Any]]] = defaultdict(list)
     for r in records:
         if r.get("replan_events"):
@@ -140,6 +157,10 @@ def replan_summary(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "kept": sum(e["result"] == "kept" for e in plans),
             "failed": sum(e["result"] == "failed" for e in plans),
             "backouts": sum(e["result"] == "backout" for e in events),
+            "recoveries": dict(sorted(_count(e["mode"] or "backout" for e in events
+                                             if e["result"] == "backout").items())),
+            "start_occupied": sum(e["result"] == "start_occupied" for e in events),
             "mean_cusps": float(np.mean([e["cusps"] for e in adopted])) if adopted else 0.0,
+            "cross_track_p90_m": _median_and_max([r.get("cross_track_p90_m") for r in recs]),
         })
     return rows

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import re
 
+import pytest
+
 from marstta.bench.results import (
     failure_table,
     forward_only,
@@ -82,18 +84,25 @@ def test_per_difficulty_and_the_cost_of_perception():
 
 def test_replan_summary_counts_reasons_modes_and_recovery():
     events = [event("start", "new", "forward", cusps=2), event("distance", "kept", "forward"),
-              event("stall", "backout"), event("recovery", "new", "widened", cusps=4),
-              event("retry", "failed")]
-    records = [record("hybrid_gep", "success", events=events),
-               record("hybrid_gep", "timeout", seed=1, events=events[:2]),
+              event("stall", "backout", "retrace"), event("recovery", "new", "widened", cusps=4),
+              event("deviation", "start_occupied"), event("deviation", "backout", "retrace"),
+              event("attitude", "backout", "back_down"), event("retry", "failed")]
+    records = [record("hybrid_gep", "success", events=events, cross_track_p90_m=0.1),
+               record("hybrid_gep", "timeout", seed=1, events=events[:2],
+                      cross_track_p90_m=0.3),
                record("straight", "success")]
     (row,) = replan_summary(records)
     assert row["episodes"] == 2 and row["plans_per_episode"] == 3.0
     assert row["reasons"] == {"start": 2, "distance": 2, "recovery": 1, "retry": 1}
     assert row["modes"] == {"forward": 2, "widened": 1}
-    assert (row["kept"], row["failed"], row["backouts"]) == (2, 1, 1)
+    assert (row["kept"], row["failed"], row["backouts"]) == (2, 1, 3)
+    assert row["recoveries"] == {"back_down": 1, "retrace": 2}
+    assert row["start_occupied"] == 1
     assert row["mean_cusps"] == (2 + 4 + 2) / 3
-    assert "| hybrid_gep | 2 | 3.0 | start 33 %" in replan_table(records)
+    assert row["cross_track_p90_m"] == (pytest.approx(0.2), 0.3)
+    table = replan_table(records)
+    assert "| hybrid_gep | 2 | 3.0 | start 33 %" in table
+    assert "| 1 | 3 (back_down 1, retrace 2) | 2.7 | 0.20 / 0.30 |" in table
 
 
 def test_forward_only_counts_the_starts_it_could_not_leave():
