@@ -45,8 +45,8 @@ class FollowerParams:
     the previous step's (the steering servo has caught up).
     ``max_slip_angle_deg`` 15 and ``ratio_range`` (0.6, 1.5): the compensation's limits.
     ``compensate`` True: use the estimates; False: pure pursuit (the estimates are kept).
-    ``slow_clearance_m`` 0.5: within this distance of impassable ground beside the
-    rover's side the speed falls linearly to ``min_speed_scale`` 0.5 at contact;
+    Closer to impassable ground than the plan's clearance band (the follower's
+    ``slow_within_m``) the speed falls linearly to ``min_speed_scale`` 0.5 at contact;
     ``slow_slip`` 0.3: longitudinal slip above this lowers the speed likewise, to
     ``min_speed_scale`` at slip 1.
     """
@@ -58,12 +58,11 @@ class FollowerParams:
     max_slip_angle_deg: float = 15.0
     ratio_range: tuple[float, float] = (0.6, 1.5)
     compensate: bool = True
-    slow_clearance_m: float = 0.5
     slow_slip: float = 0.3
     min_speed_scale: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("slip_time_s", "min_step_m", "max_slip_angle_deg", "slow_clearance_m"):
+        for name in ("slip_time_s", "min_step_m", "max_slip_angle_deg"):
             positive(name, getattr(self, name))
         for name in ("turning_share", "steady_steer", "slow_slip", "min_speed_scale"):
             unit_interval(name, getattr(self, name))
@@ -132,20 +131,23 @@ class SlipEstimator:
 class PathFollower:
     """Follows one path (N, 3) with pure pursuit and the slip compensation of the module
     docstring. ``clearance_m(xy)`` gives the distance (m) from the rover's side to the
-    nearest impassable cell for the rover centred at ``xy`` (2,), for the speed limit."""
+    nearest impassable cell for the rover centred at ``xy`` (2,); closer than
+    ``slow_within_m`` (m, the plan's clearance band) the rover slows down."""
 
     def __init__(self, path: np.ndarray, pursuit: PursuitParams, params: FollowerParams,
-                 estimator: SlipEstimator, clearance_m: Callable[[np.ndarray], float]) -> None:
+                 estimator: SlipEstimator, clearance_m: Callable[[np.ndarray], float],
+                 slow_within_m: float) -> None:
         self.pursuit = PurePursuit(path, pursuit)
         self.params = params
         self.estimator = estimator
         self._clearance_m = clearance_m
+        self._slow_within_m = slow_within_m
 
     def speed_scale(self, xy: np.ndarray) -> float:
         """The regulated speed's factor in [``min_speed_scale``, 1] at ``xy``."""
         p = self.params
         floor = p.min_speed_scale
-        near = float(np.clip(self._clearance_m(xy) / p.slow_clearance_m, 0.0, 1.0))
+        near = float(np.clip(self._clearance_m(xy) / max(self._slow_within_m, 1e-9), 0.0, 1.0))
         scale = floor + (1.0 - floor) * near
         excess = max(self.estimator.slip - p.slow_slip, 0.0) / max(1.0 - p.slow_slip, 1e-9)
         return float(min(scale, 1.0 - (1.0 - floor) * min(excess, 1.0)))

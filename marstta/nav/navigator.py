@@ -169,7 +169,7 @@ class Navigator:
                                     self._blocked, self.costs.version)
         self._estimator = SlipEstimator(p.follower, base.rover, self._dt)
         self._track = ForwardTrack(int(_TRACK_S / self._dt))
-        self._retrace = Retrace(self._track, p.backout_m, p.retrace_max_m,
+        self._retrace = Retrace(self._track, p.backout_m, p.retrace_max_m, p.retrace_beyond_m,
                                 clear=self._straight_back_clear,
                                 on_map=lambda poses: bool(
                                     self.costs.grid.contains(poses[:, :2]).all()),
@@ -456,7 +456,8 @@ class Navigator:
     def _follow(self, poses: np.ndarray, mode: str) -> None:
         self.path = poses
         self._follower = PathFollower(poses, self._pursuit_params, self.params.follower,
-                                      self._estimator, self.costs.side_clearance_m)
+                                      self._estimator, self.costs.side_clearance_m,
+                                      slow_within_m=self.params.margins.clearance_m)
         self._mode = mode
         self._policy.monitor.reset()
 

@@ -63,7 +63,8 @@ class NavigatorParams:
     a roll or pitch beyond it for that long stops the rover and backs it down its track
     (recovery ``back_down``) before eq 11 closes the map around it.
     ``retrace_max_m`` 6.0: a rover that stands on impassable ground (start occupied)
-    retraces its track at most this far to the newest pose whose footprint was clear.
+    retraces its track at most this far to the newest pose whose footprint was clear,
+    and ``retrace_beyond_m`` 0.5 past it.
     """
 
     planner: str = "hybrid_astar"
@@ -92,6 +93,7 @@ class NavigatorParams:
     attitude_limit_deg: float = 10.0
     attitude_time_s: float = 1.0
     retrace_max_m: float = 6.0
+    retrace_beyond_m: float = 0.5
     widen_factor: int = 4
     retry_after_s: float = 2.0
     give_up_after: int = 3
@@ -100,7 +102,7 @@ class NavigatorParams:
         for name in ("replan_distance_m", "max_deviation_m", "stall_time_s",
                      "attitude_radius_m", "clear_margin_m", "blind_radius_m",
                      "final_approach_m", "backout_m", "retry_after_s", "attitude_limit_deg",
-                     "attitude_time_s", "retrace_max_m"):
+                     "attitude_time_s", "retrace_max_m", "retrace_beyond_m"):
             positive(name, getattr(self, name))
         unit_interval("keep_margin", self.keep_margin)
         unit_interval("stall_fraction", self.stall_fraction)

@@ -69,12 +69,13 @@ class Retrace:
     says of it); ``footprint_clear(pose)`` True when the rover's footprint at the pose
     (3,) is off impassable ground."""
 
-    def __init__(self, track: ForwardTrack, backout_m: float, max_m: float,
+    def __init__(self, track: ForwardTrack, backout_m: float, max_m: float, beyond_m: float,
                  clear: Callable[[np.ndarray], bool], on_map: Callable[[np.ndarray], bool],
                  footprint_clear: Callable[[np.ndarray], bool]) -> None:
         self.track = track
         self.backout_m = backout_m
         self.max_m = max_m
+        self.beyond_m = beyond_m
         self._clear = clear
         self._on_map = on_map
         self._footprint_clear = footprint_clear
@@ -94,15 +95,16 @@ class Retrace:
 
     def to_clear(self, here: np.ndarray) -> np.ndarray | None:
         """A path (N, 3) from ``here`` back along the track to the newest pose whose
-        footprint is clear, within ``max_m``; None when there is none."""
+        footprint is clear, within ``max_m``, and ``beyond_m`` past it where the track
+        goes on (the reverse drive's tracking error must not leave the footprint on the
+        edge); None when there is none."""
         track = self._with_here(here)
         driven = self._driven(track)
         for i in range(1, len(track)):
             if driven[i] > self.max_m:
                 break
             if self._footprint_clear(track[i]):
-                # a little past it, so that the rover stops with the footprint clear
-                n = int(np.searchsorted(driven, driven[i] + 2 * BACKOUT_SPACING_M)) + 1
+                n = int(np.searchsorted(driven, driven[i] + self.beyond_m)) + 1
                 return self._take(track, min(n, len(track)))
         return None
 

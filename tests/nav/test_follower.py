@@ -14,6 +14,8 @@ from marstta.nav.follower import FollowerParams, PathFollower, SlipEstimator, Tr
 from marstta.nav.pursuit import PursuitParams
 
 ROVER = RoverSpec()
+#: Closer than this (m) to impassable ground the follower slows down.
+SLOW_M = 0.25
 
 
 def slipping_step(pose, action, slip=0.0, drift=0.0, ratio=1.0, rover=ROVER):
@@ -33,7 +35,7 @@ def drive(path, pose, steps, params, **slip):
     """Poses (steps + 1, 3) of the slipping rover following ``path`` with ``params``."""
     estimator = SlipEstimator(params, ROVER, DT)
     follower = PathFollower(path, PursuitParams(rover=ROVER), params, estimator,
-                            clearance_m=lambda xy: math.inf)
+                            clearance_m=lambda xy: math.inf, slow_within_m=SLOW_M)
     trace, last = [np.asarray(pose, float)], None
     for _ in range(steps):
         pose = trace[-1]
@@ -111,11 +113,11 @@ def test_the_speed_falls_near_hazards_and_on_high_slip():
     est = SlipEstimator(p, ROVER, DT)
     clearance = {"m": math.inf}
     follower = PathFollower(path, PursuitParams(rover=ROVER), p, est,
-                            clearance_m=lambda xy: clearance["m"])
+                            clearance_m=lambda xy: clearance["m"], slow_within_m=SLOW_M)
     assert follower.speed_scale(np.zeros(2)) == 1.0
     clearance["m"] = 0.0  # the side touches impassable ground
     assert follower.speed_scale(np.zeros(2)) == pytest.approx(p.min_speed_scale)
-    clearance["m"] = p.slow_clearance_m / 2
+    clearance["m"] = SLOW_M / 2
     assert follower.speed_scale(np.zeros(2)) == pytest.approx((1 + p.min_speed_scale) / 2)
     clearance["m"] = math.inf
     est.slip = 1.0
