@@ -127,6 +127,11 @@ class _Leg:
         return side * float(np.hypot(*off))
 
     def point_at(self, s: float) -> np.ndarray:
+        """The point at arc length ``s`` (m); past the end, on the line the last step
+        points along (so that a rover aiming there arrives along the leg's end tangent,
+        not cutting to the end point)."""
+        if s > self.length_m:
+            return self.xy[-1] + (s - self.length_m) * self._end_dir
         return np.array([np.interp(s, self.s, self.xy[:, 0]), np.interp(s, self.s, self.xy[:, 1])])
 
 
@@ -191,7 +196,7 @@ class PurePursuit:
             return self.command(pose, heading_offset, curvature_scale, speed_scale)
         if last and leg.reached_end(xy, pp):
             return np.zeros(2, np.float32)  # at the end of the path: stop
-        target = leg.point_at(min(s_here + pp.lookahead_m, leg.length_m))
+        target = leg.point_at(s_here + pp.lookahead_m)
         dx, dy = target - xy
         dist = math.hypot(dx, dy)
         if dist < 1e-6:
