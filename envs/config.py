@@ -85,6 +85,11 @@ class MarsTTAConfig:
     #: egocentric map patch: cells per side, cell size (m); cost map resolution (m)
     map_patch_cells: int = 32
     map_patch_resolution_m: float = 0.15
+    #: a second, coarse egocentric patch (observation key ``wide_map``) to see detours
+    #: beyond ``local_map``: cells per side (0: none) and cell size (m), each cell the mean
+    #: of the map under it; 32 cells of 0.8 m reach 12.8 m on each side
+    wide_map_cells: int = 0
+    wide_map_resolution_m: float = 0.8
     cost_map_resolution_m: float = 0.1
     #: what the observation's map patch (and planning agents) see: "ground_truth" (the
     #: privileged terrain) or "navcam" (the map built from Navcam stereo pairs, one pair
@@ -108,6 +113,14 @@ class MarsTTAConfig:
     render_width: int = 640
     render_height: int = 480
     reward: RewardWeights = field(default_factory=RewardWeights)
+
+    @property
+    def map_patches(self) -> dict[str, tuple[int, float]]:
+        """The observation's map patches: key -> (cells per side, cell size m)."""
+        out = {"local_map": (self.map_patch_cells, self.map_patch_resolution_m)}
+        if self.wide_map_cells:
+            out["wide_map"] = (self.wide_map_cells, self.wide_map_resolution_m)
+        return out
 
     @classmethod
     def with_overrides(cls, base: MarsTTAConfig | None = None, **overrides: Any) -> MarsTTAConfig:
@@ -138,7 +151,8 @@ class MarsTTAConfig:
                      "goal_tolerance_m", "roll_limit_deg", "pitch_limit_deg",
                      "entrapment_window_s", "entrapment_progress_m", "impact_load_factor",
                      "collision_debounce_s", "navcam_range_m",
-                     "map_patch_resolution_m", "cost_map_resolution_m"):
+                     "map_patch_resolution_m", "wide_map_resolution_m",
+                     "cost_map_resolution_m"):
             positive(name, getattr(self, name))
         for name in ("settle_s", "edge_margin_m", "clearance_m", "corridor_clearance_m",
                      "entrapment_min_throttle", "entrapment_min_spin"):
@@ -175,11 +189,13 @@ class MarsTTAConfig:
         if not isinstance(self.classifier_weights, str | os.PathLike | None):
             raise ValueError(f"classifier_weights must be a path or None, "
                              f"got {self.classifier_weights!r}")
-        for name in ("terrain_pool", "terrain_pool_seed"):
+        for name in ("terrain_pool", "terrain_pool_seed", "wide_map_cells"):
             object.__setattr__(self, name, integer_at_least(name, getattr(self, name), 0))
         for name in ("map_patch_cells", "navcam_width", "navcam_height", "render_width",
                      "render_height", "navcam_map_every", "navcam_map_px"):
             object.__setattr__(self, name, integer_at_least(name, getattr(self, name), 2))
+        if self.wide_map_cells == 1:
+            raise ValueError("wide_map_cells must be 0 (no wide map) or at least 2, got 1")
         if not isinstance(self.reward, RewardWeights):
             raise ValueError("reward must be a RewardWeights")
         if not isinstance(self.rover, RoverSpec):

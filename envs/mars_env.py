@@ -124,11 +124,15 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     | ``goal`` | (3,) | goal in the heading frame: forward, left, distance (m) |
     | ``local_map`` | (2, N, N) | [0] elevation relative to the ground under the rover |
     |  |  | (m), [1] TTA-GEP cost in [0, 1] (1 outside the map) |
+    | ``wide_map`` | (2, M, M) | the same, coarse: only with ``wide_map_cells`` M > 0 |
     | ``navcam_left/right`` | (H, W, 3) uint8 | only with ``navcam_images=True`` |
 
     The map patch is egocentric: ``N = map_patch_cells`` cells of
     ``map_patch_resolution_m``, centred on the rover, row index along the rover's
-    left (+y), column along its forward axis (+x).
+    left (+y), column along its forward axis (+x). ``wide_map`` is a second such patch,
+    ``wide_map_cells`` cells of ``wide_map_resolution_m`` (32 of 0.8 m reach 12.8 m to
+    each side), each cell the mean of the map under it (a sand patch shows as its share
+    of the cell): a view wide enough to see a detour start.
 
     With ``perception="ground_truth"`` (default) the map patch comes from the
     privileged terrain: its cost map (``terrain_features`` + ``gep_cost`` at
@@ -228,18 +232,19 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             offscreen_size=max(1024, cfg.render_width, cfg.render_height,
                                cfg.navcam_width, cfg.navcam_height))
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        n = cfg.map_patch_cells
         obs = {
             "state": spaces.Box(-np.inf, np.inf, (13,), np.float32),
             "goal": spaces.Box(-np.inf, np.inf, (3,), np.float32),
-            "local_map": spaces.Box(-np.inf, np.inf, (2, n, n), np.float32),
         }
+        self._patches = {key: MapPatch.observation(key, n, cell_m)
+                         for key, (n, cell_m) in cfg.map_patches.items()}
+        for key, patch in self._patches.items():
+            obs[key] = spaces.Box(-np.inf, np.inf, patch.shape, np.float32)
         if cfg.navcam_images:
             shape = (cfg.navcam_height, cfg.navcam_width, 3)
             obs["navcam_left"] = spaces.Box(0, 255, shape, np.uint8)
             obs["navcam_right"] = spaces.Box(0, 255, shape, np.uint8)
         self.observation_space = spaces.Dict(obs)
-        self._patch = MapPatch(n, cfg.map_patch_resolution_m)
         self.rover = cfg.rover
         self._wheel = WheelParams(radius_m=self.rover.wheel_radius_m,
                                   width_m=self.rover.wheel_width_m)
@@ -643,9 +648,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         rel = self.goal - pos[:2]
         goal = np.array([c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1],
                          math.hypot(*rel)], dtype=np.float32)
-        obs = {"state": state, "goal": goal,
-               "local_map": self._patch.cut(self.perception.grid, pos[0], pos[1], yaw,
-                                            self._truth.grid)}
+        obs = {"state": state, "goal": goal}
+        for key, patch in self._patches.items():
+            obs[key] = patch.cut(self.perception.grid, pos[0], pos[1], yaw, self._truth.grid)
         if cfg.navcam_images:
             left, right = self.navcam_images()
             obs["navcam_left"], obs["navcam_right"] = left, right

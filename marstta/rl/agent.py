@@ -14,13 +14,13 @@ from marstta.envs.map_lookup import MapPatch
 from marstta.envs.perception import PERCEPTIONS
 
 from .checks import positive_int
-from .policy_io import load_policy
+from .policy_io import PATCH_KEYS, load_policy
 
 #: The shipped policy, under ``assets/``, and its warm start alone (the behaviour clone
 #: PPO started from, to score how much of the skill is PPO's).
 SHIPPED_POLICY = "ppo_marstta.pt"
 SHIPPED_WARM_START = "ppo_marstta_bc.pt"
-_POLICY_KEYS = ("state", "goal", "local_map")
+_VECTOR_KEYS = ("state", "goal")
 
 
 class PolicyAgent:
@@ -32,9 +32,10 @@ class PolicyAgent:
     ``torch_threads``: torch's intra-op threads for this process (one forward pass is too
     small to share; extra threads only contend on a busy machine); None leaves them.
     ``perception``: the map the env must perceive (its ``local_map`` is cut from it).
-    When the env's map patch (``map_patch_cells``, ``map_patch_resolution_m``) is not the
-    one the policy was trained on, the agent cuts the policy's own patch from the map the
-    env perceives, as the env would.
+    When a map patch the policy reads (``local_map``, and ``wide_map`` when it was trained
+    with one) is not in the env's observation with the cells and cell size the policy was
+    trained on, the agent cuts the policy's own from the map the env perceives, as the env
+    would; map patches the policy does not read are ignored.
     """
 
     def __init__(self, path: str | Path, deterministic: bool = True,
@@ -42,9 +43,11 @@ class PolicyAgent:
         if torch_threads is not None:
             torch.set_num_threads(positive_int("torch_threads", torch_threads))
         self.policy, self.normalizer, self.metadata = load_policy(path)
-        self._patch_spec = (self.metadata.pop("map_patch_cells"),
-                            self.metadata.pop("map_patch_resolution_m"))
-        self._patch: MapPatch | None = None
+        cells, cell_m, wide, wide_m = (self.metadata.pop(k) for k in PATCH_KEYS)
+        self._patch_specs = {"local_map": (cells, cell_m)}
+        if wide:
+            self._patch_specs["wide_map"] = (wide, wide_m)
+        self._patches: dict[str, MapPatch] = {}  # the patches the agent cuts itself
         self._env: Any = None
         self.deterministic = bool(deterministic)
         self.perception = perception
@@ -56,22 +59,25 @@ class PolicyAgent:
         if cfg.perception != self.perception:
             raise ValueError(f"a {self.perception!r} policy agent needs the env's perception "
                              f"to be {self.perception!r}, got {cfg.perception!r}")
-        same = (cfg.map_patch_cells, cfg.map_patch_resolution_m) == self._patch_spec
-        self._patch = None if same else MapPatch(*self._patch_spec)
+        env_specs = cfg.map_patches
+        self._patches = {key: MapPatch.observation(key, *spec)
+                         for key, spec in self._patch_specs.items()
+                         if env_specs.get(key) != spec}
         self._env = env.unwrapped
         self._inference_s = 0.0
 
     def act(self, obs: dict, info: dict) -> np.ndarray:
         t0 = time.perf_counter()
-        missing = [k for k in _POLICY_KEYS if k not in obs]
+        keys = (*_VECTOR_KEYS, *(k for k in self._patch_specs if k not in self._patches))
+        missing = [k for k in keys if k not in obs]
         if missing:
             raise ValueError(f"observation lacks {missing}")
-        obs = {k: np.asarray(obs[k], np.float32) for k in _POLICY_KEYS}
-        if self._patch is not None:
+        obs = {k: np.asarray(obs[k], np.float32) for k in keys}
+        if self._patches:
             base = self._env
             x, y, yaw = base.rover_pose()
-            obs["local_map"] = self._patch.cut(base.perception.grid, x, y, yaw,
-                                               base.ground_truth.grid)
+            for key, patch in self._patches.items():
+                obs[key] = patch.cut(base.perception.grid, x, y, yaw, base.ground_truth.grid)
         x = self.normalizer(obs)
         if not all(np.isfinite(v).all() for v in x.values()):
             raise ValueError("observation has non-finite values")

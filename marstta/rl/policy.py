@@ -1,4 +1,4 @@
-"""The features extractor of the MarsTTA policies: a small CNN on the map patch, an MLP
+"""The features extractor of the MarsTTA policies: a small CNN on each map patch, an MLP
 on the rover state and goal.
 
 Inputs (one ``MarsTTA-v0`` observation, batched by stable-baselines3):
@@ -8,6 +8,8 @@ key            shape         used as
 =============  ============  ===========================================================
 ``local_map``  (B, 2, N, N)  channel 0 elevation (m, clipped to +-``elevation_clip_m``),
                              channel 1 TTA-GEP cost in [0, 1]; N = 32 by default
+``wide_map``   (B, 2, M, M)  optional (the env's ``wide_map_cells`` M > 0): the coarse
+                             patch, read like ``local_map`` by a CNN of its own
 ``state``      (B, 13)       only :data:`STATE_FEATURES` (roll, pitch, body-frame
                              velocities): absolute position and heading do not generalise
                              across terrains
@@ -22,9 +24,11 @@ normalisation of (forward, left) leaves the bearing a hard function to learn, an
 bearing is what the steering has to follow (an earlier policy under-steered near the goal
 and circled it).
 
-CNN (N = 32): conv 5x5/2 -> 16 x 16 x 16, conv 3x3/2 -> 32 x 8 x 8, conv 3x3/2 -> 32 x 4 x 4,
-flatten, linear -> ``map_features``. MLP: ``len(STATE_FEATURES) + 3`` -> ``vector_features``
--> ``vector_features``. Output: the concatenation, ``map_features + vector_features`` wide.
+CNN of each patch (N = 32): conv 5x5/2 -> 16 x 16 x 16, conv 3x3/2 -> 32 x 8 x 8,
+conv 3x3/2 -> 32 x 4 x 4, flatten, linear -> ``map_features``. MLP:
+``len(STATE_FEATURES) + 3`` -> ``vector_features`` -> ``vector_features``. Output: the
+concatenation, ``P * map_features + vector_features`` wide (:attr:`features_dim`), P = 1,
+or 2 with ``wide_map``, in the order ``local_map``, ``wide_map``, vector.
 """
 
 from __future__ import annotations
@@ -41,10 +45,13 @@ STATE_FEATURES = (3, 4, 7, 8, 9, 10, 11, 12)
 STATE_SIZE = 13
 GOAL_SIZE = 3
 MAP_CHANNELS = 2
+#: The map patches a policy may read, in the order of its features (the first is required).
+MAP_KEYS = ("local_map", "wide_map")
 
 
-def _check_space(observation_space: gym.Space) -> int:
-    """Cells per side of the map patch; ValueError naming what does not fit."""
+def _check_space(observation_space: gym.Space) -> dict[str, int]:
+    """Cells per side of each map patch the space holds (:data:`MAP_KEYS`); ValueError
+    naming what does not fit."""
     if not isinstance(observation_space, gym.spaces.Dict):
         raise ValueError(f"observation_space must be a Dict, "
                          f"got {type(observation_space).__name__}")
@@ -56,11 +63,29 @@ def _check_space(observation_space: gym.Space) -> int:
         raise ValueError(f"state must have shape ({STATE_SIZE},), got {spaces['state'].shape}")
     if spaces["goal"].shape != (GOAL_SIZE,):
         raise ValueError(f"goal must have shape ({GOAL_SIZE},), got {spaces['goal'].shape}")
-    shape = spaces["local_map"].shape
-    if len(shape) != 3 or shape[0] != MAP_CHANNELS or shape[1] != shape[2] or shape[1] < 8:
-        raise ValueError(f"local_map must have shape ({MAP_CHANNELS}, N, N) with N >= 8, "
-                         f"got {shape}")
-    return int(shape[1])
+    cells = {}
+    for key in MAP_KEYS:
+        if key not in spaces:
+            continue
+        shape = spaces[key].shape
+        if len(shape) != 3 or shape[0] != MAP_CHANNELS or shape[1] != shape[2] or shape[1] < 8:
+            raise ValueError(f"{key} must have shape ({MAP_CHANNELS}, N, N) with N >= 8, "
+                             f"got {shape}")
+        cells[key] = int(shape[1])
+    return cells
+
+
+def _patch_cnn(cells: int, features: int) -> tuple[nn.Sequential, nn.Sequential]:
+    """The conv stack of an (B, 2, cells, cells) patch and its linear head to ``features``."""
+    cnn = nn.Sequential(
+        nn.Conv2d(MAP_CHANNELS, 16, 5, stride=2, padding=2), nn.ReLU(),
+        nn.Conv2d(16, 32, 3, stride=2, padding=1), nn.ReLU(),
+        nn.Conv2d(32, 32, 3, stride=2, padding=1), nn.ReLU(),
+        nn.Flatten(),
+    )
+    with torch.no_grad():
+        flat = cnn(torch.zeros(1, MAP_CHANNELS, cells, cells)).shape[1]
+    return cnn, nn.Sequential(nn.Linear(flat, features), nn.ReLU())
 
 
 def goal_features(goal: torch.Tensor, distance_scale_m: float) -> torch.Tensor:
@@ -76,31 +101,29 @@ class MarsTTAExtractor(BaseFeaturesExtractor):
 
     ``map_features``, ``vector_features``: widths of the two branches;
     ``elevation_clip_m``: elevations beyond +- this (m) are clipped before the CNN;
-    ``distance_scale_m``: the goal distance is divided by this (m).
+    ``distance_scale_m``: the goal distance is divided by this (m). A ``wide_map`` in the
+    space gets a CNN of its own (``wide_cnn``, ``wide_head``).
     """
 
     def __init__(self, observation_space: gym.spaces.Dict, map_features: int = 128,
                  vector_features: int = 64, elevation_clip_m: float = 1.0,
                  distance_scale_m: float = 10.0) -> None:
-        n = _check_space(observation_space)
+        cells = _check_space(observation_space)
         map_features = positive_int("map_features", map_features)
         vector_features = positive_int("vector_features", vector_features)
         if not elevation_clip_m > 0:
             raise ValueError(f"elevation_clip_m must be positive, got {elevation_clip_m!r}")
         if not distance_scale_m > 0:
             raise ValueError(f"distance_scale_m must be positive, got {distance_scale_m!r}")
-        super().__init__(observation_space, features_dim=int(map_features + vector_features))
+        super().__init__(observation_space,
+                         features_dim=int(len(cells) * map_features + vector_features))
         self.elevation_clip_m = float(elevation_clip_m)
         self.distance_scale_m = float(distance_scale_m)
-        self.cnn = nn.Sequential(
-            nn.Conv2d(MAP_CHANNELS, 16, 5, stride=2, padding=2), nn.ReLU(),
-            nn.Conv2d(16, 32, 3, stride=2, padding=1), nn.ReLU(),
-            nn.Conv2d(32, 32, 3, stride=2, padding=1), nn.ReLU(),
-            nn.Flatten(),
-        )
-        with torch.no_grad():
-            flat = self.cnn(torch.zeros(1, MAP_CHANNELS, n, n)).shape[1]
-        self.map_head = nn.Sequential(nn.Linear(flat, int(map_features)), nn.ReLU())
+        # the names of the local_map branch are those of the policies saved before wide_map
+        self.cnn, self.map_head = _patch_cnn(cells["local_map"], map_features)
+        self.wide = "wide_map" in cells
+        if self.wide:
+            self.wide_cnn, self.wide_head = _patch_cnn(cells["wide_map"], map_features)
         self.register_buffer("state_index", torch.tensor(STATE_FEATURES, dtype=torch.long),
                              persistent=False)
         self.mlp = nn.Sequential(
@@ -108,10 +131,15 @@ class MarsTTAExtractor(BaseFeaturesExtractor):
             nn.Linear(int(vector_features), int(vector_features)), nn.ReLU(),
         )
 
-    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
-        patch = observations["local_map"]
+    def _clipped(self, patch: torch.Tensor) -> torch.Tensor:
+        """(B, 2, N, N) patch with its elevation channel clipped."""
         clip = self.elevation_clip_m
-        patch = torch.cat([patch[:, :1].clamp(-clip, clip), patch[:, 1:]], dim=1)
+        return torch.cat([patch[:, :1].clamp(-clip, clip), patch[:, 1:]], dim=1)
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        parts = [self.map_head(self.cnn(self._clipped(observations["local_map"])))]
+        if self.wide:
+            parts.append(self.wide_head(self.wide_cnn(self._clipped(observations["wide_map"]))))
         vector = torch.cat([observations["state"].index_select(1, self.state_index),
                             goal_features(observations["goal"], self.distance_scale_m)], dim=1)
-        return torch.cat([self.map_head(self.cnn(patch)), self.mlp(vector)], dim=1)
+        return torch.cat([*parts, self.mlp(vector)], dim=1)

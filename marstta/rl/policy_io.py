@@ -12,6 +12,8 @@ key                content
 ``extractor``      :class:`~marstta.rl.policy.MarsTTAExtractor` keyword arguments
 ``map_patch_cells``  N of the (2, N, N) map patch
 ``map_patch_resolution_m``  its cell size (m)
+``wide_map_cells``  M of the (2, M, M) ``wide_map`` patch, 0 when the policy reads none
+``wide_map_resolution_m``  its cell size (m; 0.0 when none)
 ``obs_norm``       ``{"clip_obs", "epsilon", "keys": {key: {"mean", "var"}}}``: the
                    ``VecNormalize`` statistics, applied by :class:`ObsNormalizer`
 ``state_dict``     the policy's ``state_dict``
@@ -37,24 +39,32 @@ from marstta.core.validation import positive
 
 from .policy import GOAL_SIZE, MAP_CHANNELS, STATE_SIZE, MarsTTAExtractor
 
-FORMAT = "marstta-policy/3"  # 3: the map patch's cell size is stored
-#: Older formats still read, and the patch cell size their policies were trained on (m).
-LEGACY_FORMATS = {"marstta-policy/2": 0.15}
+FORMAT = "marstta-policy/4"  # 3: the map patch's cell size is stored; 4: the wide map's
+#: Older formats still read, and what their files lack: the patch cell size format 2
+#: policies were trained on (m), no wide map.
+_NO_WIDE = {"wide_map_cells": 0, "wide_map_resolution_m": 0.0}
+LEGACY_FORMATS = {"marstta-policy/2": {"map_patch_resolution_m": 0.15, **_NO_WIDE},
+                  "marstta-policy/3": _NO_WIDE}
 _POLICY_CLASSES: dict[str, type[BasePolicy]] = {
     "ppo": MultiInputActorCriticPolicy,
     "sac": SACMultiInputPolicy,
 }
-_KEYS = ("format", "algo", "net_arch", "extractor", "map_patch_cells",
-         "map_patch_resolution_m", "obs_norm", "state_dict", "metadata")
+#: The map patches' entries of a file, and what load_policy returns of them.
+PATCH_KEYS = ("map_patch_cells", "map_patch_resolution_m", "wide_map_cells",
+              "wide_map_resolution_m")
+_KEYS = ("format", "algo", "net_arch", "extractor", *PATCH_KEYS, "obs_norm", "state_dict",
+         "metadata")
 
 
-def observation_space(map_patch_cells: int) -> spaces.Dict:
-    """The ``MarsTTA-v0`` observation space the policies read (no Navcam images)."""
-    n = int(map_patch_cells)
+def observation_space(map_patch_cells: int, wide_map_cells: int = 0) -> spaces.Dict:
+    """The ``MarsTTA-v0`` observation space the policies read (no Navcam images), with a
+    ``wide_map`` of ``wide_map_cells`` when that is > 0."""
+    maps = {"local_map": int(map_patch_cells), "wide_map": int(wide_map_cells)}
     return spaces.Dict({
         "state": spaces.Box(-np.inf, np.inf, (STATE_SIZE,), np.float32),
         "goal": spaces.Box(-np.inf, np.inf, (GOAL_SIZE,), np.float32),
-        "local_map": spaces.Box(-np.inf, np.inf, (MAP_CHANNELS, n, n), np.float32),
+        **{key: spaces.Box(-np.inf, np.inf, (MAP_CHANNELS, n, n), np.float32)
+           for key, n in maps.items() if n},
     })
 
 
@@ -100,15 +110,20 @@ def _algo_name(model: BaseAlgorithm) -> str:
 
 
 def export_policy(model: BaseAlgorithm, vec_normalize: VecNormalize | None, path: str | Path,
-                  map_patch_resolution_m: float, metadata: dict[str, Any] | None = None
-                  ) -> Path:
+                  map_patch_resolution_m: float, metadata: dict[str, Any] | None = None,
+                  wide_map_resolution_m: float | None = None) -> Path:
     """Write ``model``'s policy and ``vec_normalize``'s observation statistics to ``path``;
-    ``map_patch_resolution_m`` the cell size (m) of the map patch it was trained on."""
+    ``map_patch_resolution_m`` (``wide_map_resolution_m``) the cell size (m) of the map
+    patch (of the wide map, needed when the policy reads one) it was trained on."""
     algo = _algo_name(model)
     policy = model.policy
     extractor = policy.features_extractor if algo == "ppo" else policy.actor.features_extractor
     if not isinstance(extractor, MarsTTAExtractor):
         raise ValueError("the policy's features extractor must be MarsTTAExtractor")
+    space = policy.observation_space
+    wide = int(space["wide_map"].shape[1]) if "wide_map" in space.spaces else 0
+    if wide and wide_map_resolution_m is None:
+        raise ValueError("the policy reads a wide_map: give its wide_map_resolution_m")
     norm: dict[str, Any] = {"clip_obs": 10.0, "epsilon": 1e-8, "keys": {}}
     if vec_normalize is not None and vec_normalize.norm_obs:
         norm["clip_obs"] = float(vec_normalize.clip_obs)
@@ -125,9 +140,12 @@ def export_policy(model: BaseAlgorithm, vec_normalize: VecNormalize | None, path
                       "vector_features": extractor.mlp[-2].out_features,
                       "elevation_clip_m": extractor.elevation_clip_m,
                       "distance_scale_m": extractor.distance_scale_m},
-        "map_patch_cells": int(policy.observation_space["local_map"].shape[1]),
+        "map_patch_cells": int(space["local_map"].shape[1]),
         "map_patch_resolution_m": float(positive("map_patch_resolution_m",
                                                  map_patch_resolution_m)),
+        "wide_map_cells": wide,
+        "wide_map_resolution_m": (float(positive("wide_map_resolution_m",
+                                                 wide_map_resolution_m)) if wide else 0.0),
         "obs_norm": norm,
         "state_dict": {k: v.detach().cpu().clone() for k, v in policy.state_dict().items()},
         "metadata": dict(metadata or {}),
@@ -142,8 +160,7 @@ def export_policy(model: BaseAlgorithm, vec_normalize: VecNormalize | None, path
 
 def load_policy(path: str | Path) -> tuple[BasePolicy, ObsNormalizer, dict[str, Any]]:
     """The policy, its observation normaliser and its metadata from an exported ``path``;
-    the metadata also holds the map patch it reads (``map_patch_cells`` and
-    ``map_patch_resolution_m``).
+    the metadata also holds the map patches it reads (:data:`PATCH_KEYS`).
 
     Raises ValueError naming the file when it is not a readable policy of this format.
     """
@@ -158,7 +175,7 @@ def load_policy(path: str | Path) -> tuple[BasePolicy, ObsNormalizer, dict[str, 
                                       and blob.get("format") not in LEGACY_FORMATS):
         raise ValueError(f"{path} is not a {FORMAT} file")
     if blob["format"] in LEGACY_FORMATS:
-        blob = {"map_patch_resolution_m": LEGACY_FORMATS[blob["format"]], **blob}
+        blob = {**LEGACY_FORMATS[blob["format"]], **blob}
     missing = [k for k in _KEYS if k not in blob]
     if missing:
         raise ValueError(f"{path} lacks {missing}")
@@ -171,13 +188,13 @@ def load_policy(path: str | Path) -> tuple[BasePolicy, ObsNormalizer, dict[str, 
             {k: (s["mean"].numpy(), s["var"].numpy()) for k, s in norm["keys"].items()},
             clip_obs=norm["clip_obs"], epsilon=norm["epsilon"])
         policy = _POLICY_CLASSES[algo](
-            observation_space(blob["map_patch_cells"]), ACTION_SPACE, lambda _: 0.0,
+            observation_space(blob["map_patch_cells"], blob["wide_map_cells"]), ACTION_SPACE,
+            lambda _: 0.0,
             net_arch=blob["net_arch"], features_extractor_class=MarsTTAExtractor,
             features_extractor_kwargs=dict(blob["extractor"]))
         policy.load_state_dict(blob["state_dict"])
     except (KeyError, TypeError, AttributeError, RuntimeError, ValueError) as err:
         raise ValueError(f"{path}: corrupt policy file ({type(err).__name__}: {err})") from err
     policy.set_training_mode(False)
-    patch = {"map_patch_cells": int(blob["map_patch_cells"]),
-             "map_patch_resolution_m": float(blob["map_patch_resolution_m"])}
+    patch = {k: (int if k.endswith("_cells") else float)(blob[k]) for k in PATCH_KEYS}
     return policy, normalizer, {**blob["metadata"], **patch}

@@ -1,12 +1,13 @@
 """Train PPO (or SAC) on ``MarsTTA-v0`` with stable-baselines3.
 
 ``train(TrainConfig(...), out_dir)``: ``SubprocVecEnv`` (or ``DummyVecEnv``) of
-``Monitor(GoalShapingWrapper(CurriculumWrapper(MarsTTA-v0)))`` envs under ``VecNormalize``
+``Monitor(GoalShapingWrapper(CurriculumWrapper(MarsTTA-v0)))`` envs (with
+``geodesic_reward``, ``GeodesicRewardWrapper`` inside the shaping) under ``VecNormalize``
 (state and goal only), an ``EvalCallback`` on held-out seeds, time-based checkpoints that a
 stop at any moment leaves usable, CSV logs (and TensorBoard when ``tensorboard`` is
 installed), and the easy-to-hard curriculum of :mod:`marstta.rl.curriculum`. The training
-reward is shaped (:mod:`marstta.rl.shaping`); the held-out evaluation scores the env's own
-reward.
+reward is shaped (:mod:`marstta.rl.shaping`, and :mod:`marstta.rl.geodesic` when asked);
+the held-out evaluation scores the env's own reward.
 
 Folder ``out_dir`` after (or during) a run::
 
@@ -55,6 +56,7 @@ from .curriculum import (
     CurriculumWrapper,
     SeedCycleWrapper,
 )
+from .geodesic import GeodesicRewardWrapper
 from .imitation import collect_demonstrations, warm_start
 from .policy import MarsTTAExtractor
 from .policy_io import export_policy
@@ -92,6 +94,9 @@ class TrainConfig:
     curriculum: CurriculumParams = field(default_factory=CurriculumParams)
     #: training-only reward shaping (:mod:`marstta.rl.shaping`)
     shaping: ShapingParams = field(default_factory=ShapingParams)
+    #: training-only, privileged: progress paid along the geodesic of the ground truth
+    #: instead of the straight line (:class:`marstta.rl.geodesic.GeodesicRewardWrapper`)
+    geodesic_reward: bool = False
     #: held-out evaluation: seeds (one episode each), task, frequency (total env steps)
     eval_seeds: tuple[int, ...] = tuple(range(800, 810))
     eval_stage: CurriculumStage = CurriculumStage("easy", 8.0, 15.0)
@@ -137,6 +142,8 @@ class TrainConfig:
                      "clip_range"):
             positive(name, getattr(self, name))
         non_negative("warm_start_noise", self.warm_start_noise)
+        if not isinstance(self.geodesic_reward, bool):
+            raise ValueError(f"geodesic_reward must be true or false, got {self.geodesic_reward!r}")
         if not 0.0 <= self.gae_lambda <= 1.0 or not 0.0 < self.gamma <= 1.0:
             raise ValueError("gamma must be in (0, 1] and gae_lambda in [0, 1]")
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -175,13 +182,16 @@ def _base_env(config: TrainConfig, stage: CurriculumStage, max_steps: int,
 
 def make_train_env(config: TrainConfig, stage: CurriculumStage, monitor_path: str | None,
                    resume: bool = False, tasks: tuple[TrainingTask, ...] = ()) -> gym.Env:
-    """One training env: ``Monitor(GoalShapingWrapper(CurriculumWrapper(MarsTTA-v0)))``
-    (picklable factory; the monitored return is the shaped one); with ``tasks`` it replays
-    them, their terrains kept in the env's terrain pool."""
+    """One training env: ``Monitor(GoalShapingWrapper(CurriculumWrapper(MarsTTA-v0)))``,
+    with ``GeodesicRewardWrapper`` round the curriculum when ``geodesic_reward`` (picklable
+    factory; the monitored return is the shaped one); with ``tasks`` it replays them, their
+    terrains kept in the env's terrain pool."""
     pool = len({t.terrain_seed for t in tasks})
     extra = {"terrain_pool": pool} if pool else {}
     env = CurriculumWrapper(_base_env(config, stage, config.max_episode_steps, **extra), stage,
                             config.episodes_per_terrain, tasks)
+    if config.geodesic_reward:
+        env = GeodesicRewardWrapper(env)
     env = GoalShapingWrapper(env, config.shaping)
     return Monitor(env, monitor_path, info_keywords=INFO_KEYWORDS, override_existing=not resume)
 
@@ -213,13 +223,20 @@ class CurriculumCallback(BaseCallback):
         return True
 
 
+def export_trained(model: BaseAlgorithm, vec_norm: VecNormalize | None, path: Path,
+                   env_config: MarsTTAConfig, metadata: dict[str, Any]) -> None:
+    """:func:`export_policy` with the map patches' cell sizes of ``env_config``."""
+    export_policy(model, vec_norm, path, env_config.map_patch_resolution_m, metadata,
+                  env_config.wide_map_resolution_m)
+
+
 class Checkpointer:
     """Saves what a resume and the agent need into ``out_dir/checkpoints``."""
 
     def __init__(self, out_dir: Path, curriculum: Curriculum, wall_before_s: float,
-                 metadata: dict[str, Any], map_patch_resolution_m: float) -> None:
+                 metadata: dict[str, Any], env_config: MarsTTAConfig) -> None:
         self.folder = out_dir / "checkpoints"
-        self.map_patch_resolution_m = map_patch_resolution_m
+        self.env_config = env_config
         self.best = out_dir / "best" / "policy.pt"
         self.curriculum = curriculum
         self.wall_before_s = wall_before_s
@@ -240,14 +257,12 @@ class Checkpointer:
         vec_norm = model.get_vec_normalize_env()
         vec_norm.save(str(self.folder / "vecnormalize.pkl"))
         meta = self._metadata(model)
-        export_policy(model, vec_norm, self.folder / "policy.pt", self.map_patch_resolution_m,
-                      meta)
+        export_trained(model, vec_norm, self.folder / "policy.pt", self.env_config, meta)
         (self.folder / "state.json").write_text(json.dumps(meta, indent=1))
 
     def save_best(self, model: BaseAlgorithm, mean_reward: float) -> None:
         meta = {**self._metadata(model), "eval_mean_reward": float(mean_reward)}
-        export_policy(model, model.get_vec_normalize_env(), self.best,
-                      self.map_patch_resolution_m, meta)
+        export_trained(model, model.get_vec_normalize_env(), self.best, self.env_config, meta)
 
 
 class TimedCheckpoint(BaseCallback):
@@ -352,7 +367,7 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
     venv: VecEnv = SubprocVecEnv(factories) if config.subprocess else DummyVecEnv(factories)
     eval_venv = VecNormalize(DummyVecEnv([functools.partial(make_eval_env, config)]),
                              training=False, norm_reward=False, norm_obs_keys=list(NORM_OBS_KEYS))
-    patch_m = MarsTTAConfig.with_overrides(**config.env_kwargs).map_patch_resolution_m
+    env_config = MarsTTAConfig.with_overrides(**config.env_kwargs)
     try:
         algo = ALGOS[config.algo]
         if resuming:
@@ -371,10 +386,10 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
                 print(f"warm start: mean action fit to {config.warm_start_teacher} on "
                       f"{len(demos)} steps, mse {mse:.4f}")
                 # the warm start alone, to score beside the trained policy
-                export_policy(model, venv, out / "warm_start" / "policy.pt", patch_m,
-                              {"algo": config.algo, "seed": config.seed, "warm_start": True,
-                               "teacher": config.warm_start_teacher, "steps": len(demos),
-                               **(metadata or {})})
+                export_trained(model, venv, out / "warm_start" / "policy.pt", env_config,
+                               {"algo": config.algo, "seed": config.seed, "warm_start": True,
+                                "teacher": config.warm_start_teacher, "steps": len(demos),
+                                **(metadata or {})})
         model.set_logger(configure(str(out / "logs" / f"run_{model.num_timesteps}"),
                                    _logger_formats()))
         meta = {"algo": config.algo, "seed": config.seed, **(metadata or {})}
@@ -384,7 +399,7 @@ def train(config: TrainConfig, out_dir: str | Path, resume: bool = False,
         setup_s = time.perf_counter() - t_start  # env start-up and the warm start count too
         checkpointer = Checkpointer(out, curriculum,
                                     float(state.get("wall_time_s", 0.0)) + setup_s, meta,
-                                    patch_m)
+                                    env_config)
         eval_cb = EvalCallback(eval_venv, callback_on_new_best=ExportBest(checkpointer),
                                n_eval_episodes=len(config.eval_seeds),
                                eval_freq=max(1, config.eval_every_steps // config.n_envs),

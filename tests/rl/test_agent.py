@@ -15,7 +15,13 @@ from marstta.bench.episode import rollout
 from marstta.nav.agents import make_agent
 from marstta.rl.agent import SHIPPED_POLICY, SHIPPED_WARM_START, make_bc_agent, make_ppo_agent
 from marstta.rl.policy import MarsTTAExtractor
-from marstta.rl.policy_io import FORMAT, ObsNormalizer, export_policy, load_policy
+from marstta.rl.policy_io import (
+    FORMAT,
+    PATCH_KEYS,
+    ObsNormalizer,
+    export_policy,
+    load_policy,
+)
 
 
 def test_normaliser_is_vecnormalize_formula():
@@ -140,7 +146,7 @@ def test_bc_agent_is_the_shipped_policys_warm_start():
     _, _, warm = load_policy(asset_path(SHIPPED_WARM_START))
     assert warm["warm_start"] and warm["seed"] == final["seed"]
     assert warm["command"] == final["command"].split(" && ")[0]
-    trained_on = {k: v for k, v in warm.items() if not k.startswith("map_patch_")}
+    trained_on = {k: v for k, v in warm.items() if k not in PATCH_KEYS}
     assert make_agent("ppo_bc").metadata == trained_on
     with pytest.raises(ValueError, match="ppo_bc"):
         make_bc_agent(path="elsewhere.pt")
@@ -166,3 +172,63 @@ def test_agent_cuts_its_own_patch_when_the_env_cuts_another(untrained, tmp_path)
         obs_coarse, *_ = coarse.step(action)
     env.close()
     coarse.close()
+
+
+#: The wide view of the tests: 16 cells of 0.8 m.
+WIDE = {"wide_map_cells": 16, "wide_map_resolution_m": 0.8}
+
+
+def test_shipped_policy_ignores_a_wide_map():
+    """The shipped policy (format 3, the 32-cell patch alone) drives an env that also
+    cuts a ``wide_map`` exactly as it drives one that does not."""
+    agent = make_ppo_agent()
+    assert agent._patch_specs.keys() == {"local_map"}
+    envs = [gym.make("MarsTTA-v0", **SMALL_ENV, **extra) for extra in ({}, WIDE)]
+    actions = []
+    for env in envs:
+        obs, info = env.reset(seed=3)
+        agent.reset(env, obs, info)
+        run = []
+        for _ in range(8):
+            run.append(agent.act(obs, info))
+            obs, _, _, _, info = env.step(run[-1])
+        actions.append(np.array(run))
+        env.close()
+    assert "wide_map" in obs
+    np.testing.assert_array_equal(actions[0], actions[1])
+
+
+
+def test_wide_view_ppo_trains_exports_and_drives(tmp_path):
+    """A short PPO run on the wide view with the extractor; its exported policy in an env
+    without the wide map (the agent cuts it) acts as the model does on the env's own."""
+    env = gym.make("MarsTTA-v0", max_episode_steps=50, **SMALL_ENV, **WIDE)
+    venv = VecNormalize(DummyVecEnv([lambda: env]), norm_obs_keys=["state"])
+    model = PPO("MultiInputPolicy", venv, n_steps=128, batch_size=64, n_epochs=1, seed=0,
+                device="cpu", policy_kwargs={"features_extractor_class": MarsTTAExtractor,
+                                             "features_extractor_kwargs": {"map_features": 32}})
+    model.learn(256)
+    assert model.num_timesteps == 256
+    assert model.policy.features_extractor.features_dim == 2 * 32 + 64
+    with pytest.raises(ValueError, match="wide_map_resolution_m"):
+        export_policy(model, venv, tmp_path / "no.pt", 0.15)
+    path = export_policy(model, venv, tmp_path / "wide.pt", 0.15,
+                         wide_map_resolution_m=WIDE["wide_map_resolution_m"])
+    _, _, meta = load_policy(path)
+    assert (meta["wide_map_cells"], meta["wide_map_resolution_m"]) == (16, 0.8)
+    agent = make_ppo_agent(path=path)
+    narrow = gym.make("MarsTTA-v0", **SMALL_ENV)
+    wide = gym.make("MarsTTA-v0", **SMALL_ENV, **WIDE)
+    obs, info = narrow.reset(seed=4)
+    obs_wide, _ = wide.reset(seed=4)
+    assert "wide_map" not in obs
+    agent.reset(narrow, obs, info)
+    for _ in range(5):
+        expected, _ = model.predict(venv.normalize_obs(obs_wide), deterministic=True)
+        action = agent.act(obs, info)
+        np.testing.assert_allclose(action, expected, atol=1e-6)
+        obs, _, _, _, info = narrow.step(action)
+        obs_wide, *_ = wide.step(action)
+    narrow.close()
+    wide.close()
+    venv.close()

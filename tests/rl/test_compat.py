@@ -8,6 +8,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pytest
 from rl_helpers import SMALL_ENV
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
@@ -19,11 +20,17 @@ from marstta.rl.zoo_hyperparams import hyperparams
 ZOO_KEYS = ("n_timesteps", "n_envs", "normalize", "policy")
 
 
-def test_zoo_hyperparameters_build_and_step_a_ppo():
+#: The env's observation options: the default, and the wide view added.
+VIEWS = {"default": {}, "wide": {"wide_map_cells": 16}}
+
+
+@pytest.mark.parametrize("view", VIEWS)
+def test_zoo_hyperparameters_build_and_step_a_ppo(view):
     hp = hyperparams["MarsTTA-v0"]
     normalize = eval(hp["normalize"], {})  # RL Zoo evaluates this string the same way
     venv = VecNormalize(DummyVecEnv([lambda: gym.make("MarsTTA-v0", max_episode_steps=20,
-                                                      **SMALL_ENV)]), **normalize)
+                                                      **SMALL_ENV, **VIEWS[view])]),
+                        **normalize)
     kwargs = {k: v for k, v in hp.items() if k not in ZOO_KEYS}
     model = PPO(hp["policy"], venv, device="cpu", **{**kwargs, "n_steps": 64, "batch_size": 32})
     model.learn(64)
@@ -44,10 +51,12 @@ def test_zoo_trains(tmp_path):
     assert list(Path(tmp_path).glob("ppo/MarsTTA-v0_*/MarsTTA-v0.zip"))
 
 
-def test_rllib_env_creator_flattens_the_observation():
-    env = make_flat_env({**SMALL_ENV, "max_episode_steps": 5})
+@pytest.mark.parametrize("view", VIEWS)
+def test_rllib_env_creator_flattens_the_observation(view):
+    env = make_flat_env({**SMALL_ENV, "max_episode_steps": 5, **VIEWS[view]})
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (13 + 3 + 2 * 32 * 32,) and np.isfinite(obs).all()
+    wide = 2 * 16 * 16 if view == "wide" else 0
+    assert obs.shape == (13 + 3 + 2 * 32 * 32 + wide,) and np.isfinite(obs).all()
     steps = 0
     done = False
     while not done:

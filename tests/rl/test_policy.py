@@ -28,6 +28,23 @@ def test_output_width_is_the_two_branches(n):
     assert torch.isfinite(out).all()
 
 
+def test_wide_map_gets_a_branch_of_its_own():
+    """With a ``wide_map`` the output is ``2 * map_features + vector_features`` wide, the
+    wide branch's features between the local map's and the vector's."""
+    ext = MarsTTAExtractor(observation_space(32, wide_map_cells=24), map_features=40,
+                           vector_features=24)
+    rng = np.random.default_rng(1)
+    obs = {**_batch(rng, 32), "wide_map": torch.as_tensor(
+        rng.uniform(-0.5, 1, size=(4, 2, 24, 24)), dtype=torch.float32)}
+    out = ext(obs)
+    assert out.shape == (4, 104) and ext.features_dim == 104
+    other = {**obs, "wide_map": obs["wide_map"].flip(-1)}
+    changed = (ext(other) != out).any(dim=0)
+    assert changed[40:80].any() and not changed[:40].any() and not changed[80:].any()
+    with pytest.raises(ValueError, match="wide_map"):
+        MarsTTAExtractor(observation_space(32, wide_map_cells=4))
+
+
 @settings(max_examples=20, deadline=None)
 @given(st.integers(0, 2**32 - 1))
 def test_absolute_position_and_heading_are_ignored(seed):
