@@ -36,17 +36,18 @@ def _policy(rng: np.random.Generator) -> np.ndarray:
     return np.array([1.0, rng.uniform(-1.0, 1.0)], np.float32)
 
 
-def bench_steps(terrain: Terrain, steps: int, seed: int = 0) -> dict[str, float]:
-    """Drive a seeded random-steering policy for ``steps`` env steps on ``terrain``; time
-    the steps, and MuJoCo's share of them from its own timers (those that together cover
-    mj_step1 + mj_step2, and the collision narrow phase)."""
+def bench_steps(terrain: Terrain, steps: int, seed: int = 0, **env_kwargs) -> dict[str, float]:
+    """Drive a seeded random-steering policy for ``steps`` env steps on ``terrain`` (env
+    settings ``env_kwargs``); time the steps, and MuJoCo's share of them from its own
+    timers (those that together cover mj_step1 + mj_step2, and the collision narrow
+    phase)."""
     import mujoco  # after marstta.envs: it picks the GL backend first
 
     timer = mujoco.mjtTimer
     physics_timers = (timer.mjTIMER_POSITION, timer.mjTIMER_VELOCITY, timer.mjTIMER_ACTUATION,
                       timer.mjTIMER_CONSTRAINT, timer.mjTIMER_ADVANCE)
     narrow_timer = timer.mjTIMER_COL_NARROW
-    env = MarsTTAEnv()
+    env = MarsTTAEnv(**env_kwargs)
     rng = np.random.default_rng(seed)
     t_step = physics = narrow = 0.0
     n = 0

@@ -19,7 +19,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from marstta.rl.agent import make_ppo_agent
 from marstta.rl.curriculum import CurriculumParams, CurriculumStage
-from marstta.rl.train import INFO_KEYWORDS, TrainConfig, train
+from marstta.rl.train import INFO_KEYWORDS, TrainConfig, make_train_env, train
 
 STAGES = (CurriculumStage("easy", 2.0, 4.0), CurriculumStage("easy", 3.0, 5.0))
 #: A run of a few thousand steps: small terrains, short episodes, one eval seed.
@@ -120,3 +120,14 @@ def test_bad_training_settings_are_named():
         TrainConfig(env_kwargs={"rover": {"max_speed_mps": -1.0}})
     with pytest.raises(ValueError, match="unknown"):
         TrainConfig(env_kwargs={"warp_drive": True})
+
+
+def test_geodesic_reward_wraps_the_training_env():
+    env = make_train_env(replace(QUICK, geodesic_reward=True), STAGES[0], None)
+    _, info = env.reset(seed=1)
+    assert info["geodesic_distance"] >= info["goal_distance"] - 0.1
+    *_, info = env.step(np.array([1.0, 0.0], np.float32))
+    assert np.isfinite(info["geodesic_reward"])
+    env.close()
+    with pytest.raises(ValueError, match="geodesic_reward"):
+        TrainConfig(geodesic_reward="yes")
