@@ -8,9 +8,12 @@ The patch is ``n`` x ``n`` cells of ``cell_m`` centred on the rover, row index a
 left (+y), column along its forward axis (+x). Channel 0 is the elevation relative to the
 ground under the rover (m; 0 where the map has none or outside it), channel 1 the cost
 (1 outside the map). A point-sampled patch reads the map cell under each patch cell's
-centre; a pooled one averages ``k`` x ``k`` samples spread evenly over each patch cell,
-``k = ceil(cell_m / map resolution)``, so that a coarse cell shows the share of costly
-ground in it instead of one map cell's value (:data:`POOLED_PATCHES`).
+centre; a pooled one (:data:`POOLED_PATCHES`) the mean over the ``k`` x ``k`` map cells
+around it, ``k = round(cell_m / map resolution)`` (rows and columns ``[r - k // 2,
+r - k // 2 + k)`` about the cell ``r`` under the centre, aligned with the map, not turned
+with the rover), so that a coarse cell shows the share of costly ground in it instead of
+one map cell's value; its sums come from summed-area tables of the map, built once per
+map, so a pooled cell costs a few lookups whatever ``k``.
 """
 
 from __future__ import annotations
@@ -34,29 +37,72 @@ def _cell(resolution, ox, oy, shape, x, y):
 
 
 @njit(cache=True)
-def _cut(elevation, cost, resolution, ox, oy, x, y, c, s, ground_elevation, ground_resolution,
-         gx, gy, dx, dy, sub, out):
-    """``out`` (2, n, n): the mean over the samples at the rover-frame offsets
-    ``(dx, dy)[i, j] + sub[k]`` (m) of each patch cell (i, j)."""
+def _ground(ground_elevation, ground_resolution, gx, gy, x, y):
+    """Elevation (m) of the ground map under (x, y), 0 off it."""
     row, col = _cell(ground_resolution, gx, gy, ground_elevation.shape, x, y)
-    ground = ground_elevation[row, col] if row >= 0 else 0.0
-    k = sub.shape[0]
+    return ground_elevation[row, col] if row >= 0 else 0.0
+
+
+@njit(cache=True)
+def _cut(elevation, cost, resolution, ox, oy, x, y, c, s, ground_elevation, ground_resolution,
+         gx, gy, dx, dy, out):
+    ground = _ground(ground_elevation, ground_resolution, gx, gy, x, y)
     for i in range(dx.shape[0]):
         for j in range(dx.shape[1]):
-            elev = 0.0
-            price = 0.0
-            for m in range(k):
-                fx, fy = dx[i, j] + sub[m, 0], dy[i, j] + sub[m, 1]
-                row, col = _cell(resolution, ox, oy, elevation.shape,
-                                 x + c * fx - s * fy, y + s * fx + c * fy)
-                if row >= 0:
-                    e = elevation[row, col]
-                    elev += 0.0 if math.isnan(e) else e - ground
-                    price += cost[row, col]
-                else:
-                    price += 1.0
-            out[0, i, j] = elev / k
-            out[1, i, j] = price / k
+            row, col = _cell(resolution, ox, oy, elevation.shape,
+                             x + c * dx[i, j] - s * dy[i, j], y + s * dx[i, j] + c * dy[i, j])
+            if row >= 0:
+                e = elevation[row, col]
+                out[0, i, j] = 0.0 if math.isnan(e) else e - ground
+                out[1, i, j] = cost[row, col]
+            else:
+                out[0, i, j] = 0.0
+                out[1, i, j] = 1.0
+
+
+@njit(cache=True)
+def _tables(elevation, cost):
+    """(3, rows + 1, cols + 1) float64 summed-area tables of the known elevation (NaN as
+    0), of the count of known elevations and of the cost: ``t[:, r, c]`` sums the cells
+    above-left of (r, c), exclusive."""
+    rows, cols = elevation.shape
+    t = np.zeros((3, rows + 1, cols + 1))
+    for r in range(rows):
+        for c in range(cols):
+            e = float(elevation[r, c])
+            known = not math.isnan(e)
+            t[0, r + 1, c + 1] = e if known else 0.0
+            t[1, r + 1, c + 1] = 1.0 if known else 0.0
+            t[2, r + 1, c + 1] = cost[r, c]
+            for m in range(3):
+                t[m, r + 1, c + 1] += t[m, r, c + 1] + t[m, r + 1, c] - t[m, r, c]
+    return t
+
+
+@njit(cache=True, inline="always")
+def _box(t, r0, r1, c0, c1):
+    """Sum of the cells [r0, r1) x [c0, c1) from the summed-area table ``t``."""
+    return t[r1, c1] - t[r0, c1] - t[r1, c0] + t[r0, c0]
+
+
+@njit(cache=True)
+def _cut_pooled(tables, k, resolution, ox, oy, x, y, c, s, ground_elevation,
+                ground_resolution, gx, gy, dx, dy, out):
+    ground = _ground(ground_elevation, ground_resolution, gx, gy, x, y)
+    rows, cols = tables.shape[1] - 1, tables.shape[2] - 1
+    area = float(k * k)
+    for i in range(dx.shape[0]):
+        for j in range(dx.shape[1]):
+            px = x + c * dx[i, j] - s * dy[i, j]
+            py = y + s * dx[i, j] + c * dy[i, j]
+            r0 = int(math.floor((py - oy) / resolution)) - k // 2
+            c0 = int(math.floor((px - ox) / resolution)) - k // 2
+            r1, c1 = min(max(r0 + k, 0), rows), min(max(c0 + k, 0), cols)
+            r0, c0 = min(max(r0, 0), rows), min(max(c0, 0), cols)
+            known = _box(tables[1], r0, r1, c0, c1)
+            outside = area - (r1 - r0) * (c1 - c0)
+            out[0, i, j] = (_box(tables[0], r0, r1, c0, c1) - ground * known) / area
+            out[1, i, j] = (_box(tables[2], r0, r1, c0, c1) + outside) / area
 
 
 @njit(cache=True)
@@ -77,13 +123,14 @@ def layer_values(grid: GridMap, name: str, xy: np.ndarray, fill: float) -> np.nd
 
 #: The observation's map patches (keys of ``MarsTTA-v0``'s observation) and whether each
 #: is pooled (True) or point-sampled: ``local_map`` reads the map cell under each of its
-#: cells, the coarse ``wide_map`` averages over them.
+#: cells, the coarse ``wide_map`` the mean over them.
 POOLED_PATCHES = {"local_map": False, "wide_map": True}
 
 
 class MapPatch:
     """Cuts (2, ``cells``, ``cells``) float32 patches of ``cell_m`` metres, each cell the
-    map cell under its centre, or with ``pooled`` the mean over the map cells it covers."""
+    map cell under its centre, or with ``pooled`` the mean over the map cells around it
+    (module docstring)."""
 
     def __init__(self, cells: int, cell_m: float, pooled: bool = False) -> None:
         half = (np.arange(cells) - (cells - 1) / 2.0) * cell_m
@@ -92,22 +139,15 @@ class MapPatch:
         self.shape = (2, cells, cells)
         self.cell_m = float(cell_m)
         self.pooled = bool(pooled)
-        self._sub: dict[float, np.ndarray] = {}  # sample offsets (k * k, 2) per map resolution
+        # the map whose summed-area tables are kept (a map is never changed in place: a
+        # perception that changes makes a new GridMap), and the tables
+        self._tabled: GridMap | None = None
+        self._tables = np.zeros((3, 1, 1))
 
     @classmethod
     def observation(cls, key: str, cells: int, cell_m: float) -> MapPatch:
         """The patch of observation key ``key`` (:data:`POOLED_PATCHES`)."""
         return cls(cells, cell_m, POOLED_PATCHES[key])
-
-    def _samples(self, resolution: float) -> np.ndarray:
-        """(k * k, 2) offsets (m) of the samples within a patch cell on a map of
-        ``resolution`` (m): its centre alone unless pooled."""
-        if resolution not in self._sub:
-            k = max(1, math.ceil(self.cell_m / resolution - 1e-9)) if self.pooled else 1
-            u = ((np.arange(k) + 0.5) / k - 0.5) * self.cell_m
-            fx, fy = np.meshgrid(u, u, indexing="ij")
-            self._sub[resolution] = np.column_stack([fx.ravel(), fy.ravel()])
-        return self._sub[resolution]
 
     def cut(self, grid: GridMap, x: float, y: float, yaw: float, ground: GridMap
             ) -> np.ndarray:
@@ -115,9 +155,15 @@ class MapPatch:
         ``y``) m heading ``yaw`` rad, elevations relative to ``ground``'s elevation under
         the rover (0 off that map; a Navcam map has none there, so the truth gives it)."""
         out = np.empty(self.shape, np.float32)
-        _cut(grid[ELEVATION], grid[COST], float(grid.resolution), float(grid.origin[0]),
-             float(grid.origin[1]), float(x), float(y), math.cos(yaw), math.sin(yaw),
-             ground[ELEVATION], float(ground.resolution), float(ground.origin[0]),
-             float(ground.origin[1]), self._dx, self._dy,
-             self._samples(float(grid.resolution)), out)
+        res, ox, oy = float(grid.resolution), float(grid.origin[0]), float(grid.origin[1])
+        rover = (float(x), float(y), math.cos(yaw), math.sin(yaw), ground[ELEVATION],
+                 float(ground.resolution), float(ground.origin[0]), float(ground.origin[1]),
+                 self._dx, self._dy, out)
+        if not self.pooled:
+            _cut(grid[ELEVATION], grid[COST], res, ox, oy, *rover)
+            return out
+        if grid is not self._tabled:
+            self._tables = _tables(grid[ELEVATION], grid[COST])
+            self._tabled = grid
+        _cut_pooled(self._tables, max(1, round(self.cell_m / res)), res, ox, oy, *rover)
         return out

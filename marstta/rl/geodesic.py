@@ -132,7 +132,10 @@ class GeodesicRewardWrapper(gym.Wrapper):
     (:class:`PlanningMargins`; the navigator's by default).
 
     ``info["geodesic_distance"]``: the field at the rover (cost-weighted m);
-    ``info["geodesic_reward"]``: the term this wrapper added to the env's reward.
+    ``info["geodesic_reward"]``: the term this wrapper added to the env's reward (0 on a
+    step the simulation diverged, which the env pays 0). ``reset`` raises the field's
+    ``ValueError`` for a goal it refuses (a given goal on impassable ground; drawn goals
+    always lie on clear ground).
     """
 
     def __init__(self, env: gym.Env, margins: PlanningMargins = DEFAULT_MARGINS) -> None:

@@ -112,30 +112,42 @@ def test_map_patch_matches_gridmap_sample(x, y, yaw, seed):
 @settings(max_examples=30, deadline=None)
 @given(x=st.floats(-3.0, 6.0), y=st.floats(0.0, 8.0), yaw=st.floats(-4.0, 4.0),
        seed=st.integers(0, 3), cell=st.sampled_from([0.25, 0.3, 0.8]))
-def test_pooled_patch_is_the_mean_of_samples_over_each_cell(x, y, yaw, seed, cell):
-    """Each cell of a pooled patch is the mean of k x k ``GridMap.sample`` values spread
-    evenly over it, k = ceil(cell / map resolution); unseen elevation counts as 0, off-map
-    cost as 1."""
+def test_pooled_patch_is_the_mean_of_the_map_cells_around_each_centre(x, y, yaw, seed, cell):
+    """Each cell of a pooled patch is the mean of ``GridMap.sample`` over the k x k map
+    cells around the one under its centre, k = round(cell / map resolution), rows and
+    columns from k // 2 before it; unseen elevation counts as 0, off-map cost as 1."""
     seen, truth = _grids(seed)
-    n = 7
-    k = math.ceil(cell / seen.resolution - 1e-9)
-    centre = (np.arange(n) - (n - 1) / 2.0) * cell
-    sub = ((np.arange(k) + 0.5) / k - 0.5) * cell
-    fwd = (centre[:, None] + sub[None, :]).ravel()  # n * k offsets along each axis
-    left, ahead = np.meshgrid(fwd, fwd, indexing="ij")
+    n, res = 7, seen.resolution
+    k = round(cell / res)
+    half = (np.arange(n) - (n - 1) / 2.0) * cell
+    dy, dx = np.meshgrid(half, half, indexing="ij")
     c, s = math.cos(yaw), math.sin(yaw)
-    pts = np.stack([x + c * ahead - s * left, y + s * ahead + c * left], axis=-1)
+    centres = np.stack([x + c * dx - s * dy, y + s * dx + c * dy], axis=-1)  # (n, n, 2)
+    rc = seen.world_to_cell(centres)[..., None, None, :]  # (n, n, 1, 1, 2)
+    steps = np.arange(k) - k // 2
+    box = rc + np.stack(np.meshgrid(steps, steps, indexing="ij"), axis=-1)  # (n, n, k, k, 2)
+    pts = seen.cell_to_world(box)
     ground = truth.sample(ELEVATION, np.array([[x, y]]), fill=0.0)[0]
     elev = np.nan_to_num(seen.sample(ELEVATION, pts, fill=np.nan) - ground, nan=0.0)
     cost = seen.sample(COST, pts, fill=1.0)
     pooled = MapPatch(n, cell, pooled=True).cut(seen, x, y, yaw, truth)
-    for layer, want in ((0, elev), (1, cost)):
-        np.testing.assert_allclose(pooled[layer], want.reshape(n, k, n, k).mean(axis=(1, 3)),
-                                   atol=1e-5)
+    np.testing.assert_allclose(pooled[0], elev.mean(axis=(2, 3)), atol=1e-5)
+    np.testing.assert_allclose(pooled[1], cost.mean(axis=(2, 3)), atol=1e-5)
     # the observation's patches: local_map point-sampled, wide_map pooled
     np.testing.assert_array_equal(MapPatch.observation("wide_map", n, cell).cut(
         seen, x, y, yaw, truth), pooled)
     assert not MapPatch.observation("local_map", n, cell).pooled
+
+
+def test_pooled_patch_follows_a_new_map():
+    """The summed-area tables are the map's: a patch cut from another map reads it."""
+    seen, truth = _grids(0)
+    other, _ = _grids(1)
+    patch = MapPatch(5, 0.4, pooled=True)
+    first = patch.cut(seen, 2.0, 4.0, 0.5, truth)
+    np.testing.assert_array_equal(patch.cut(other, 2.0, 4.0, 0.5, truth),
+                                  MapPatch(5, 0.4, pooled=True).cut(other, 2.0, 4.0, 0.5, truth))
+    np.testing.assert_array_equal(patch.cut(seen, 2.0, 4.0, 0.5, truth), first)
 
 
 def test_layer_values_match_gridmap_sample():
