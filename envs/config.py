@@ -87,7 +87,7 @@ class MarsTTAConfig:
     map_patch_resolution_m: float = 0.15
     #: a second, coarse egocentric patch (observation key ``wide_map``) to see detours
     #: beyond ``local_map``: cells per side (0: none) and cell size (m), each cell the mean
-    #: of the map under it; 32 cells of 0.8 m reach 12.8 m on each side
+    #: of the map cells round its centre; 32 cells of 0.8 m reach 12.8 m on each side
     wide_map_cells: int = 0
     wide_map_resolution_m: float = 0.8
     cost_map_resolution_m: float = 0.1

@@ -131,8 +131,9 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     ``map_patch_resolution_m``, centred on the rover, row index along the rover's
     left (+y), column along its forward axis (+x). ``wide_map`` is a second such patch,
     ``wide_map_cells`` cells of ``wide_map_resolution_m`` (32 of 0.8 m reach 12.8 m to
-    each side), each cell the mean of the map under it (a sand patch shows as its share
-    of the cell): a view wide enough to see a detour start.
+    each side), each cell the mean of the map cells round its centre (a sand patch shows
+    as its share of the cell; :mod:`marstta.envs.map_lookup`): a view wide enough to see
+    a detour start.
 
     With ``perception="ground_truth"`` (default) the map patch comes from the
     privileged terrain: its cost map (``terrain_features`` + ``gep_cost`` at
