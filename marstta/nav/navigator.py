@@ -52,7 +52,10 @@ distance to the goal, the cheaper of the two kept; when both fail, ``tight``: re
 legs and the rover's full steering lock, without the steering reserve and on the cost
 of zero attitude (a rover boxed in by the reserve's wider arcs, or by the eq 11 limit of
 a roll it has on a side slope, which moving on will change); in recovery, ``widened``
-(``widen_factor`` times the expansions, reverse legs allowed). With ``reverse`` off (the
+(``widen_factor`` times the expansions, reverse legs allowed). Every mode plans at the
+turning radius the rover achieves on the ground it crosses: R_mr widened by the
+understeer the follower measures (achieved over commanded curvature), then by the
+steering reserve except in ``tight``. With ``reverse`` off (the
 paper's method, agent ``hybrid_gep_fwd``) the rover never drives backward.
 
 The Navcam looks forward, so the rover backs only over ground it has mapped: on a
@@ -84,6 +87,7 @@ from typing import Any
 
 import numpy as np
 
+from marstta.core.rover import RoverSpec
 from marstta.envs.perception import PERCEPTIONS
 from marstta.planners import PlannerParams, plan
 from marstta.planners.metrics import path_cost, path_length
@@ -103,6 +107,9 @@ MODES = ("forward", "reverse", "tight", "widened")
 #: Results of a record entry that was a plan (the others: "backout", "approach",
 #: "start_occupied").
 PLAN_RESULTS = ("new", "kept", "failed")
+#: Steps of the curvature ratio that widen the planned turning radius (a few planner
+#: settings, each with its cached motion primitives).
+_RATIO_STEP = 0.05
 #: Seconds of driving the forward track holds.
 _TRACK_S = 60.0
 
@@ -342,9 +349,22 @@ class Navigator:
         """True when ``poses`` (N, 3) cross a cell the current map forbids."""
         return self.costs.any_impassable(poses[:, :2], outside_blocks=False)
 
+    def _turning_rover(self) -> RoverSpec:
+        """The rover as it turns on the ground it crosses: R_mr over the achieved-over-
+        commanded curvature ratio the follower measures (in steps of
+        ``_RATIO_STEP``; never tighter than R_mr: an oversteering rover keeps the
+        reserve)."""
+        ratio = self._estimator.curvature_ratio
+        lo = self.params.follower.ratio_range[0]
+        ratio = min(1.0, max(lo, round(ratio / _RATIO_STEP) * _RATIO_STEP))
+        return replace(self._rover, min_turn_radius_m=self._rover.min_turn_radius_m / ratio)
+
     def _attempts(self, widened: bool) -> list[tuple[str, PlannerParams]]:
-        """The planner modes to try, in order (see the module docstring)."""
-        base = self._planner_params
+        """The planner modes to try, in order (see the module docstring), at the turning
+        radius the rover achieves now (:meth:`_turning_rover`)."""
+        turning = self._turning_rover()
+        base = replace(self._planner_params,
+                       rover=self.params.margins.planning_rover(turning))
         reverse = self.params.reverse and self.params.planner == "hybrid_astar"
         if widened:
             return [("widened", replace(base, allow_reverse=reverse,
@@ -356,7 +376,7 @@ class Navigator:
         # the mode that answered last goes first: the terrain that needed it is still there
         attempts.sort(key=lambda a: a[0] != self._last_mode)
         if reverse:  # last, when the others fail
-            attempts.append(("tight", replace(base, allow_reverse=True, rover=self._rover)))
+            attempts.append(("tight", replace(base, allow_reverse=True, rover=turning)))
         return attempts
 
     def _planning_cost(self, roll: float, pitch: float, xy: np.ndarray,

@@ -501,3 +501,23 @@ def test_an_attitude_over_the_limit_stops_and_backs_down():
         pose = bicycle_step(pose, nav.act(obs_at(pose), {}), env.rover)
         trace.append(pose)
     assert trace[-1][0] < trace[len(trace) - 21][0] - 0.5  # it drives back down
+
+
+def test_plans_widen_by_the_understeer_the_follower_measured():
+    """A rover that achieves 0.8 of the curvature it steers turns at R_mr / 0.8: the next
+    plan curves at most 0.8 (1 - reserve) / R_mr, the first (nothing measured yet) at
+    (1 - reserve) / R_mr."""
+    env = fake_env(np.zeros((200, 300)), (12.0, 14.0))
+    nav = Navigator()
+    start = (3.0, 5.0, 0.0)
+    nav.reset(env, obs_at(start), {})
+    reserve, r_mr = nav.params.margins.steer_reserve, env.rover.min_turn_radius_m
+
+    def curvature(path):
+        ds = np.hypot(*np.diff(path[:, :2], axis=0).T)
+        turn = np.abs(np.angle(np.exp(1j * np.diff(path[:, 2]))))
+        return (turn[ds > 1e-6] / ds[ds > 1e-6]).max()
+    assert curvature(nav.path) == pytest.approx((1 - reserve) / r_mr, rel=0.01)
+    nav._estimator.curvature_ratio = 0.8
+    nav._replan(obs_at(start), "start")
+    assert curvature(nav.path) == pytest.approx(0.8 * (1 - reserve) / r_mr, rel=0.01)
