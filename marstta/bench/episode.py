@@ -9,7 +9,8 @@ Outcomes: ``success`` (goal reached), ``rolled_over``, ``entrapped``, ``no_path`
 ``left_map`` and ``sim_unstable``. A navigator's record carries ``replan_events``: why
 each replan happened, what came of it and which planner mode answered
 (:class:`marstta.nav.navigator.Replan`), so that a failure can be explained from the
-record alone.
+record alone; its replay fields (channels, adopted plans, collisions, the terrain's seed,
+the perceived map) come from :class:`marstta.bench.trace.EpisodeTrace`.
 """
 
 from __future__ import annotations
@@ -22,8 +23,10 @@ import numpy as np
 
 from marstta.nav.agents import Agent, make_agent
 from marstta.planners import PlannerParams, plan
+from marstta.planners.metrics import path_length
 
 from .provenance import config_hash
+from .trace import EpisodeTrace
 
 #: Trajectory points are stored every this many control steps.
 TRACE_EVERY = 5
@@ -62,22 +65,28 @@ class CurvatureTracking:
         return self._achieved / self._commanded if self._commanded > 0.0 else None
 
 
+def reference_path(grid: Any, start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
+    """(N, 3) poses of the shortest path from ``start`` to ``goal`` ((2,) x, y, m) that
+    avoids impassable ground of ``grid`` (a GridMap with a ``cost`` layer): classical A*
+    with no terrain-cost weight; None when there is none."""
+    try:
+        result = plan(grid, (start[0], start[1], 0.0), goal, planner="astar",
+                      params=PlannerParams(cost_weight=0.0, max_time_s=5.0))
+    except ValueError:  # start or goal on ground the analysis forbids
+        return None
+    return result.poses if result.ok else None
+
+
 def reference_length(env: Any) -> float:
     """Length (m) of the shortest path from start to goal that avoids impassable ground.
 
-    Classical A* with no terrain-cost weight on the privileged TTA-GEP cost map of the
-    episode: the ``l_i`` of SPL. The straight line when no path exists.
+    :func:`reference_path` on the privileged TTA-GEP cost map of the episode: the
+    ``l_i`` of SPL. The straight line when no path exists.
     """
     base = env.unwrapped
-    truth = base.ground_truth
     start = base.rover_pose()[:2]
-    straight = float(np.hypot(*(base.goal - start)))
-    try:
-        result = plan(truth.grid, (start[0], start[1], 0.0), base.goal, planner="astar",
-                      params=PlannerParams(cost_weight=0.0, max_time_s=5.0))
-    except ValueError:  # start or goal on ground the analysis forbids
-        return straight
-    return float(result.length_m) if result.ok else straight
+    path = reference_path(base.ground_truth.grid, start, base.goal)
+    return float(np.hypot(*(base.goal - start))) if path is None else path_length(path)
 
 
 def rollout(env: Any, agent: Agent, seed: int, options: dict | None = None) -> dict[str, Any]:
@@ -88,6 +97,8 @@ def rollout(env: Any, agent: Agent, seed: int, options: dict | None = None) -> d
     goal = np.asarray(base.goal, dtype=np.float64).copy()
     reference = reference_length(env)
     agent.reset(env, obs, info)
+    replay = EpisodeTrace(TRACE_EVERY)
+    replay.add(0, obs, info, agent)
     max_steps = env.spec.max_episode_steps if env.spec is not None else None
     trace = [start.tolist()]
     rover = base.rover
@@ -102,6 +113,7 @@ def rollout(env: Any, agent: Agent, seed: int, options: dict | None = None) -> d
             break
         obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
         steps += 1
+        replay.add(steps, obs, info, agent)
         tracking.add(base.rover_pose(), info["curvature_command"])
         slips.append(info["slip"])
         sinks.append(info["sinkage"])
@@ -149,6 +161,7 @@ def rollout(env: Any, agent: Agent, seed: int, options: dict | None = None) -> d
         "start": start.tolist(),
         "goal": goal.tolist(),
         "trajectory": trace,
+        **replay.fields(base),
     }
 
 
