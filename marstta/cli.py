@@ -166,6 +166,25 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _add_board(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("board", help="write the results board: a static site of benchmark "
+                                     "results that opens from disk")
+    p.add_argument("results", nargs="+", metavar="RESULTS_DIR",
+                   help="results folders of marstta bench (their --out)")
+    p.add_argument("--out", default="out/board", help="site folder (default: out/board)")
+
+    def run(args: argparse.Namespace) -> int:
+        from marstta.board import build_board
+
+        built = build_board(args.results, args.out)
+        print(f"{built['episodes']} episodes, {built['tasks']} tasks, {built['rows']} "
+              f"leaderboard rows; {built['skipped']} files skipped")
+        print(f"wrote {built['index']} (open it in a browser)")
+        return 0
+
+    p.set_defaults(func=run)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="marstta", description=__doc__)
@@ -173,6 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_demo(sub)
     _add_bench(sub)
     _add_terrain(sub)
+    _add_board(sub)
     return parser
 
 

@@ -140,7 +140,8 @@ def leaderboard(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
         cells = {
             "agent": [agent, agent], "perception": [perceived, perceived],
             "suite": [suite, suite or "-"], "family": [family, family],
-            "difficulty": [difficulty, difficulty], "episodes": [row["episodes"], str(row["episodes"])],
+            "difficulty": [difficulty, difficulty],
+            "episodes": [row["episodes"], str(row["episodes"])],
             "success": [row["success_rate"], success],
             "spl": [row["spl"], _fmt(row["spl"])],
             **{name: [row[f"n_{name}"], str(row[f"n_{name}"])]
