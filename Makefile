@@ -24,13 +24,14 @@ lint: $(STAMP)
 test: lint
 	$(VENV)/bin/pytest -q
 
-# Build the wheel, install it into a fresh venv and import the package from outside the repo.
+# Build the wheel, install it into a fresh venv and import the package from outside the repo
+# (with the package data the board needs).
 wheel-check: $(STAMP)
 	rm -rf build/wheel-check && mkdir -p build/wheel-check
 	$(PY) -m pip wheel -q --no-deps -w build/wheel-check .
 	$(PYTHON) -m venv build/wheel-check/venv
 	build/wheel-check/venv/bin/pip install -q build/wheel-check/marstta-*.whl
-	cd build/wheel-check && venv/bin/python -c "import marstta, marstta.tta, marstta.planners, marstta.envs; print('wheel ok', marstta.__version__)"
+	cd build/wheel-check && venv/bin/python -c "import marstta, marstta.tta, marstta.planners, marstta.envs, marstta.board; from importlib.resources import files; assert all((files('marstta.board') / 'static' / f).is_file() for f in ('board.js', 'board.css')), 'no board viewer'; print('wheel ok', marstta.__version__)"
 
 clean:
 	rm -rf $(VENV) build dist *.egg-info out

@@ -69,14 +69,19 @@ def task_map(record: dict[str, Any], out_dir: Path, name: str) -> TaskMap:
         return TaskMap(None, None, None, None,
                        "The record does not name its terrain (it predates the board's "
                        "record fields), so no map is drawn.")
-    terrain = generate_terrain(int(named["seed"]), cfg["terrain_size_m"],
-                               cfg["terrain_resolution_m"],
-                               named.get("difficulty") or record["spec"]["difficulty"])
+    try:
+        terrain = generate_terrain(int(named["seed"]), cfg["terrain_size_m"],
+                                   cfg["terrain_resolution_m"],
+                                   named.get("difficulty") or record["spec"]["difficulty"])
+        truth = GroundTruthMap(terrain, cfg["cost_map_resolution_m"])
+    except (KeyError, TypeError, ValueError) as exc:  # a record of other code, or damaged
+        return TaskMap(None, None, None, None,
+                       f"The terrain could not be regenerated from the record "
+                       f"({type(exc).__name__}: {exc}), so no map is drawn.")
     note = ""
     if named.get("sha256") and terrain_digest(terrain) != named["sha256"]:
         note = ("The regenerated terrain differs from the episode's (the terrain generator "
                 "changed since the record was written): the map is not the one driven.")
-    truth = GroundTruthMap(terrain, cfg["cost_map_resolution_m"])
     grid = truth.grid
     out_dir.mkdir(parents=True, exist_ok=True)
     _save_rgb(cost_rgb(grid[COST]), out_dir / f"{name}_cost.png")

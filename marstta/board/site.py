@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import shutil
+from dataclasses import asdict
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -145,7 +146,7 @@ def build_board(folders: list[str | Path], out: str | Path) -> dict[str, Any]:
         record = {k: v for k, v in r.items() if k not in _OMITTED}
         _page(out / "episodes" / f"{names[i]}.html",
               f"{r['spec']['agent']} on {task}", "episode",
-              {"record": record, "map": vars(maps[task]), "perceived": perceived,
+              {"record": record, "map": asdict(maps[task]), "perceived": perceived,
                "missing": missing, "task": task, "row": row_of[i],
                "family": task_family(r), "stale": r.get("code") != here,
                "code": code_line([r])}, "../")
@@ -153,7 +154,7 @@ def build_board(folders: list[str | Path], out: str | Path) -> dict[str, Any]:
     for task, members in tasks.items():
         first = records[members[0]]
         _page(out / "tasks" / f"{task}.html", f"task {task}", "task",
-              {"task": task, "map": vars(maps[task]), "start": first.get("start"),
+              {"task": task, "map": asdict(maps[task]), "start": first.get("start"),
                "goal": first.get("goal"), "family": task_family(first),
                "suite": first["spec"].get("suite") or "",
                "episodes": [{**_summary(records[i], names[i]), "track": _track(records[i])}

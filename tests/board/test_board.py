@@ -157,7 +157,10 @@ def _keep(driver, name: str) -> None:
     folder = os.environ.get("MARSTTA_BOARD_SCREENSHOT")
     if folder:
         Path(folder).mkdir(parents=True, exist_ok=True)
+        size = driver.get_window_size()
+        driver.set_window_size(1200, 1000)
         driver.save_screenshot(str(Path(folder) / name))
+        driver.set_window_size(size["width"], size["height"])
 
 
 def test_leaderboard_equals_the_summary(browser, site, results):

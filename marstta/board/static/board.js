@@ -78,7 +78,7 @@ class MapView {
     this.layers = svg("g", {}, this.root);
     this.x0 = x0;
     this.full = [0, 0, x1 - x0, y1 - y0];
-    this.focus = focus ? this.box(focus) : this.full;
+    this.focus = focus && focus.length ? this.box(focus) : this.full;
     this.zoom(true);
   }
   X(x) { return x - this.x0; }
@@ -94,6 +94,7 @@ class MapView {
   zoom(focused) {
     const v = focused ? this.focus : this.full;
     this.root.setAttribute("viewBox", v.join(" "));
+    this.root.style.aspectRatio = `${v[2]} / ${v[3]}`;
     this.scale = Math.max(v[2], v[3]) / 100;  // marker size: a hundredth of the view
   }
   show(file) { this.image.setAttribute("href", `${B.root}maps/${file}`); }
@@ -293,7 +294,8 @@ function renderEpisode(app) {
   const columns = el("div", { class: "columns" });
   app.append(columns);
   const left = el("div", { class: "mapcol" });
-  columns.append(left, el("div", {}, metrics(r)));
+  const right = el("div", { class: "sidecol" }, metrics(r));
+  columns.append(left, right);
   const events = r.replan_events || [];
   if (B.map.extent) {
     const track = trace ? trace.x.map((x, i) => [x, trace.y[i]]) : (r.trajectory || []);
@@ -359,14 +361,15 @@ function renderEpisode(app) {
       const e = events.find((v) => v.step === p.step && (v.result === "new" || v.result === "backout"));
       label.textContent = ` plan ${k + 1} of ${plans.length}, step ${p.step}` +
         (e ? `: ${e.reason}, ${e.result === "backout" ? "back-out" : e.mode}` : "");
-      if (trace) {
+      if (trace && moved) {  // where the rover was when it adopted the plan
         const [x, y] = stepXY(trace, p.step);
         cursor.setAttribute("cx", view.X(x));
         cursor.setAttribute("cy", view.Y(y));
         cursor.style.display = "";
       }
     }
-    slider.addEventListener("input", drawPlans);
+    let moved = false;
+    slider.addEventListener("input", () => { moved = true; drawPlans(); });
     all.addEventListener("change", drawPlans);
     drawPlans();
     left.append(layerSwitch(view, B.map, controls), view.root,
@@ -375,10 +378,10 @@ function renderEpisode(app) {
       el("p", { class: "note", text: "Start: white disc; goal: star; reference path: white dashes; " +
         "adopted plan: cyan (back-outs dashed); replans: cyan (new) or grey (kept) dots, failed " +
         "plans red crosses, back-outs orange, collisions black crosses; end: the outcome's colour." }));
-    if (trace) left.append(timeline(trace, events, view, cursor));
+    if (trace) right.append(timeline(trace, events, view, cursor));
   } else {
     left.append(el("p", { class: "missing", text: B.map.note }));
-    if (trace) left.append(timeline(trace, events, null, null));
+    if (trace) right.append(timeline(trace, events, null, null));
   }
   if (B.map.note && B.map.extent) left.prepend(el("p", { class: "missing", text: B.map.note }));
   if (B.perceived) app.append(perceivedPanel());
@@ -506,7 +509,9 @@ function renderTask(app) {
   if (B.map.reference) view.line(ref, B.map.reference, { stroke: "white", "stroke-dasharray": `${view.scale} ${view.scale}` });
   const g = view.group("trajectory");
   tracks.forEach((t, i) => {
-    const line = view.line(g, t, { stroke: AGENT_COLOURS[i % 10], "stroke-width": 0.9 * view.scale });
+    // the first agents' lines widest, so that a track another agent repeats shows beside it
+    const width = (0.6 + (0.5 * (tracks.length - i)) / tracks.length) * view.scale;
+    const line = view.line(g, t, { stroke: AGENT_COLOURS[i % 10], "stroke-width": width });
     svg("title", {}, line).textContent = `${B.episodes[i].agent}: ${B.episodes[i].outcome}`;
     if (t.length) view.dot(g, t[t.length - 1], 0.8, { fill: OUTCOME_COLOURS[B.episodes[i].outcome], stroke: "white",
       "stroke-width": 0.3 * view.scale, class: "end" }, `${B.episodes[i].agent}: ${B.episodes[i].outcome}`);
