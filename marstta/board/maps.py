@@ -65,10 +65,14 @@ def task_map(record: dict[str, Any], out_dir: Path, name: str) -> TaskMap:
     from marstta.envs.perception import GroundTruthMap
 
     named, cfg = record.get("terrain"), record.get("env_config")
-    if not isinstance(named, dict) or named.get("seed") is None or not isinstance(cfg, dict):
+    if not isinstance(named, dict) or not isinstance(cfg, dict):
         return TaskMap(None, None, None, None,
                        "The record does not name its terrain (it predates the board's "
                        "record fields), so no map is drawn.")
+    if named.get("seed") is None:
+        return TaskMap(None, None, None, None,
+                       "The episode ran on a terrain it was given, not a generated one: "
+                       "the record has no seed to regenerate it from, so no map is drawn.")
     try:
         terrain = generate_terrain(int(named["seed"]), cfg["terrain_size_m"],
                                    cfg["terrain_resolution_m"],

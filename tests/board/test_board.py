@@ -59,6 +59,7 @@ def site(results, tmp_path_factory) -> Path:
     for name in ("trace", "plans", "collision_steps", "terrain"):
         record.pop(name, None)
     record["spec"]["difficulty"] = "legacy"  # a row and a task of its own
+    record["code"] = {"version": "0.0.0", "commit": None, "changes": None}  # stale
     record["key"] = "legacy_" + record["key"]
     (old / "episodes" / "legacy.json").write_text(json.dumps(record))
     (old / "episodes" / "corrupt.json").write_text('{"spec": {"agent": ')
@@ -167,10 +168,14 @@ def test_leaderboard_equals_the_summary(browser, site, results):
     _open(browser, site / "index.html")
     rows = browser.execute_script("""
         return [...document.querySelectorAll('[data-testid=leaderboard] tbody tr')].map(
-          (tr) => Object.fromEntries([...tr.querySelectorAll('td[data-column]')].map(
-            (td) => [td.dataset.column, td.textContent])));""")
+          (tr) => ({mark: tr.querySelector('td.mark').textContent,
+                    ...Object.fromEntries([...tr.querySelectorAll('td[data-column]')].map(
+                      (td) => [td.dataset.column, td.textContent]))}));""")
     shown = {r["agent"]: r for r in rows if r["difficulty"] == "easy"}
     assert sorted(shown) == sorted(AGENTS) and len(rows) == len(AGENTS) + 1  # + the legacy
+    assert all(r["mark"] == "current" for r in shown.values())
+    assert [r["mark"] for r in rows if r["difficulty"] == "legacy"] == [
+        "stale: 1 episodes of other code than this"]
     summary = _summary_rows(results)
     for agent in AGENTS:
         for column, heading in SAME_AS_SUMMARY.items():
