@@ -32,7 +32,9 @@ def write_csv(records: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
-def _fmt(mean: float, low: float, high: float, digits: int = 2) -> str:
+def interval_text(mean: float, low: float, high: float, digits: int = 2) -> str:
+    """A table cell: "mean [low, high]", the mean alone without an interval, "n/a"
+    without a mean."""
     if not math.isfinite(mean):
         return "n/a"
     if not math.isfinite(low) or low == high:
@@ -49,10 +51,10 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         other = sum(r[f"n_{o}"] for o in OUTCOMES if o not in shown)
         cells = [r["agent"], str(r["episodes"]),
-                 _fmt(r["success_rate"], r["success_low"], r["success_high"]),
+                 interval_text(r["success_rate"], r["success_low"], r["success_high"]),
                  f"{r['spl']:.2f}", str(r["n_entrapped"]), str(r["n_rolled_over"]),
                  str(r["n_no_path"]), str(r["n_timeout"]), str(other)]
-        cells += [_fmt(r[k], r[f"{k}_low"], r[f"{k}_high"]) for k, _ in MEANS]
+        cells += [interval_text(r[k], r[f"{k}_low"], r[f"{k}_high"]) for k, _ in MEANS]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

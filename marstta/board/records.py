@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from marstta.bench.provenance import code_version
-from marstta.bench.report import code_line
+from marstta.bench.report import code_line, interval_text
 from marstta.bench.runner import load_result
 from marstta.bench.stats import OUTCOMES, aggregate, outcome_of
 
@@ -114,10 +114,6 @@ def _version(record: dict[str, Any]) -> tuple:
     return (c.get("version"), c.get("commit"), c.get("changes"))
 
 
-def _fmt(value: float, digits: int = 2) -> str:
-    return "n/a" if value != value else f"{value:.{digits}f}"
-
-
 def leaderboard(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (agent, perception, suite, family, difficulty): the :func:`aggregate`
     row of its records with ``cells`` (column -> ``[sort value, text]``), ``id``, its
@@ -135,19 +131,19 @@ def leaderboard(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
         agent, perceived, suite, family, difficulty = key
         versions = {_version(r) for r in recs}
         stale = sum(r.get("code") != here for r in recs)
-        success = f"{_fmt(row['success_rate'])} [{_fmt(row['success_low'])}, " \
-                  f"{_fmt(row['success_high'])}]"
+        success = interval_text(row["success_rate"], row["success_low"], row["success_high"])
         cells = {
             "agent": [agent, agent], "perception": [perceived, perceived],
             "suite": [suite, suite or "-"], "family": [family, family],
             "difficulty": [difficulty, difficulty],
             "episodes": [row["episodes"], str(row["episodes"])],
             "success": [row["success_rate"], success],
-            "spl": [row["spl"], _fmt(row["spl"])],
+            "spl": [row["spl"], f"{row['spl']:.2f}"],
             **{name: [row[f"n_{name}"], str(row[f"n_{name}"])]
                for name in ("entrapped", "rolled_over", "no_path", "timeout")},
-            "time_to_goal_s": [row["time_to_goal_s"], _fmt(row["time_to_goal_s"])],
-            "wall_time_s": [row["wall_time_s"], _fmt(row["wall_time_s"])],
+            **{name: [row[name], interval_text(row[name], row[f"{name}_low"],
+                                               row[f"{name}_high"])]
+               for name in ("time_to_goal_s", "wall_time_s")},
             "failed": [row["episodes"] - row["n_success"],
                        str(row["episodes"] - row["n_success"])],
         }

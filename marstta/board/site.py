@@ -27,6 +27,7 @@ from typing import Any
 from marstta.bench.provenance import code_version
 from marstta.bench.report import code_line
 from marstta.bench.stats import outcome_of
+from marstta.viz.bench_plots import OUTCOME_COLOURS
 
 from .maps import perceived_pngs, task_map
 from .records import (
@@ -45,8 +46,9 @@ COLUMNS = (("agent", "agent"), ("perception", "perception"), ("suite", "suite"),
            ("family", "family"), ("difficulty", "difficulty"), ("episodes", "episodes"),
            ("success", "success [95% CI]"), ("spl", "SPL"), ("entrapped", "entrapped"),
            ("rolled_over", "rolled over"), ("no_path", "no path"), ("timeout", "timeout"),
-           ("time_to_goal_s", "time to goal (s, successes)"),
-           ("wall_time_s", "wall time per episode (s)"), ("failed", "failed episodes"))
+           ("time_to_goal_s", "time to goal (s, successes) [95% CI]"),
+           ("wall_time_s", "wall time per episode (s) [95% CI]"),
+           ("failed", "failed episodes"))
 #: Record fields an episode page needs, and what it cannot show without each.
 REPLAY_FIELDS = (("trace", "the timeline and the slip colours of the trajectory"),
                  ("plans", "the adopted plans"),
@@ -70,7 +72,8 @@ def _clean(value: Any) -> Any:
 def _page(path: Path, title: str, kind: str, data: dict[str, Any], root: str) -> Path:
     """Write the HTML page of ``kind`` at ``path`` with ``data`` (``root``: the relative
     way to the site's top, "" or "../")."""
-    blob = json.dumps(_clean({"kind": kind, "root": root, **data}), separators=(",", ":"))
+    blob = json.dumps(_clean({"kind": kind, "root": root, "outcome_colours": OUTCOME_COLOURS,
+                              **data}), separators=(",", ":"))
     blob = blob.replace("</", "<\\/")  # the data cannot close its script element
     title = title.replace("&", "&amp;").replace("<", "&lt;")
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -11,6 +11,11 @@ from marstta.bench.stats import OUTCOMES, aggregate
 
 from .costmaps import cost_colormap
 
+#: The colour of each outcome (:data:`marstta.bench.stats.OUTCOMES`) in plots and on the board.
+OUTCOME_COLOURS = {"success": "#1a9641", "entrapped": "#e6b800", "rolled_over": "#d7191c",
+                   "no_path": "#fdae61", "timeout": "#7b7b7b", "left_map": "#2c7bb6",
+                   "sim_unstable": "#984ea3", "error": "#000000", "worker_died": "#666666"}
+
 
 def plot_outcomes(rows: list[dict[str, Any]], path: Path) -> Path:
     """Stacked bars: how each agent's episodes ended."""
@@ -20,16 +25,12 @@ def plot_outcomes(rows: list[dict[str, Any]], path: Path) -> Path:
     import matplotlib.pyplot as plt
 
     agents = [r["agent"] for r in rows]
-    colours = {"success": "#1a9641", "entrapped": "#e6b800", "rolled_over": "#d7191c",
-               "no_path": "#fdae61", "timeout": "#7b7b7b", "left_map": "#2c7bb6",
-               "sim_unstable": "#984ea3",
-               "error": "#000000", "worker_died": "#666666"}
     fig, ax = plt.subplots(figsize=(max(5.0, 1.3 * len(agents) + 2), 4.2), layout="constrained")
     bottom = np.zeros(len(rows))
     for o in OUTCOMES:
         frac = np.array([r[f"n_{o}"] / r["episodes"] for r in rows])
         if frac.any():
-            ax.bar(agents, frac, bottom=bottom, color=colours[o], label=o.replace("_", " "))
+            ax.bar(agents, frac, bottom=bottom, color=OUTCOME_COLOURS[o], label=o.replace("_", " "))
             bottom += frac
     ax.set_ylabel("fraction of episodes")
     ax.set_ylim(0, 1)

@@ -179,10 +179,7 @@ def test_leaderboard_equals_the_summary(browser, site, results):
     summary = _summary_rows(results)
     for agent in AGENTS:
         for column, heading in SAME_AS_SUMMARY.items():
-            expected = summary[agent][heading]
-            if column != "success":  # the board shows the mean alone
-                expected = expected.split(" [")[0]
-            assert shown[agent][column] == expected, (agent, column)
+            assert shown[agent][column] == summary[agent][heading], (agent, column)
     _keep(browser, "index.png")
     browser.find_element("css selector", "th").click()  # sorts by agent
     first = browser.find_element("css selector", "tbody tr td").text

@@ -4,11 +4,7 @@
 
 const B = window.BOARD;
 const SVGNS = "http://www.w3.org/2000/svg";
-const OUTCOME_COLOURS = {
-  success: "#1a9641", entrapped: "#e6b800", rolled_over: "#d7191c", no_path: "#fdae61",
-  timeout: "#7b7b7b", left_map: "#2c7bb6", sim_unstable: "#984ea3", error: "#000000",
-  worker_died: "#666666",
-};
+const OUTCOME_COLOURS = B.outcome_colours;  // those of the benchmark's plots
 const AGENT_COLOURS = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
   "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
 // slip 0 -> 1: blue, cyan, yellow, red (the trajectory's colour)
@@ -214,8 +210,9 @@ function renderIndex(app) {
   }
   fill();
   app.append(table, el("p", { class: "note", text: "Click a heading to sort. Success is " +
-    "the share of episodes that reached the goal with its 95 % Wilson interval; the other " +
-    "numbers are means (time to goal over successes), as in summary.md." }));
+    "the share of episodes that reached the goal with its 95 % Wilson interval; times are " +
+    "means with their 95 % Student-t intervals (time to goal over successes), as in " +
+    "summary.md. The failed episodes link to their list." }));
   if (B.skipped.length) {
     app.append(el("h2", { text: `Skipped files (${B.skipped.length})` }),
       el("ul", {}, ...B.skipped.map(([path, why]) => el("li", { text: `${path}: ${why}` }))));
