@@ -107,15 +107,39 @@ def _track(record: dict[str, Any]) -> dict[str, Any]:
     return {"x": [p[0] for p in xy], "y": [p[1] for p in xy], "slip": None}
 
 
+#: What the board writes into its folder; an earlier board's are replaced.
+_WRITTEN = ("index.html", "failures.html", "board.js", "board.css", "episodes", "tasks", "maps")
+
+
+def _clear(out: Path) -> None:
+    """Make ``out`` an empty board folder: an earlier board's pages are removed (so that no
+    page of an episode no longer given stays); a folder with anything else in it is
+    refused with ``ValueError`` rather than written into."""
+    if out.exists():
+        if not out.is_dir():
+            raise ValueError(f"--out {out} is a file, not a folder")
+        other = sorted(p.name for p in out.iterdir() if p.name not in _WRITTEN)
+        if other:
+            raise ValueError(f"--out {out} holds other files than a board's ({other[:3]}); "
+                             f"give a new or a board's folder")
+        for name in _WRITTEN:
+            path = out / name
+            if path.is_dir():
+                shutil.rmtree(path)
+            elif path.exists():
+                path.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+
+
 def build_board(folders: list[str | Path], out: str | Path) -> dict[str, Any]:
     """Write the board of the results ``folders`` (``marstta bench --out`` folders) into
     ``out``; returns counts (``episodes``, ``tasks``, ``rows``, ``skipped``) and the
     index page's path. ``ValueError`` when a folder holds no record (see
-    :func:`.records.load_records`)."""
+    :func:`.records.load_records`) or ``out`` holds other files than a board's."""
     loaded = load_records(folders)
     records = loaded.records
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    _clear(out)
     static = resources.files("marstta.board") / "static"
     for name in ("board.js", "board.css"):
         shutil.copyfile(str(static / name), out / name)

@@ -78,7 +78,7 @@ def _summary_rows(results: Path) -> dict[str, dict[str, str]]:
     return {r["agent"]: r for r in rows}
 
 
-def test_bad_folders_are_refused_or_skipped(tmp_path, capsys, site):
+def test_bad_folders_are_refused_or_skipped(tmp_path, capsys, results, site):
     empty = tmp_path / "empty"
     empty.mkdir()
     assert main(["board", str(empty), "--out", str(tmp_path / "b")]) == 2
@@ -86,6 +86,10 @@ def test_bad_folders_are_refused_or_skipped(tmp_path, capsys, site):
     assert not (tmp_path / "b").exists()
     index = (site / "index.html").read_text()
     assert "corrupt.json" in index and "unreadable or not JSON" in index
+    (empty / "notes.txt").write_text("mine")
+    assert main(["board", str(results), "--out", str(empty)]) == 2
+    assert "holds other files than a board's" in capsys.readouterr().out
+    assert (empty / "notes.txt").read_text() == "mine"
 
 
 def test_records_keep_their_replay_compactly(results):
