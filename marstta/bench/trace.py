@@ -16,7 +16,8 @@
   regenerates the map and can tell when it is not the episode's.
 * ``perceived_map`` (Navcam perception only): the rover's map at the end, every
   ``stride``-th cell (:data:`PERCEIVED_MAP_RESOLUTION_M`), ``cost`` as uint8 (cost x
-  254, 255 unknown) and ``label`` (uint8 class ids), each zlib-compressed and base64.
+  254, 255 unseen: no elevation) and ``label`` (uint8 class ids), each zlib-compressed
+  and base64.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from marstta.core.grid import COST, LABEL
+from marstta.core.grid import COST, ELEVATION, LABEL
 from marstta.nav.pursuit import split_at_cusps
 
 #: Channels of ``trace`` and the decimals each is rounded to (1 mm, 1 mm/s, 1e-4 rad ...).
@@ -82,7 +83,10 @@ def perceived_map(grid: Any) -> dict[str, Any]:
     (and ``label`` when it has one): every ``stride``-th cell, packed as uint8."""
     stride = max(1, int(round(PERCEIVED_MAP_RESOLUTION_M / grid.resolution)))
     cost = np.asarray(grid[COST], dtype=np.float64)[::stride, ::stride]
-    code = np.where(np.isfinite(cost), np.round(np.clip(cost, 0.0, 1.0) * 254.0),
+    known = np.isfinite(cost)
+    if ELEVATION in grid:  # unseen cells have no elevation (their cost is the analysis')
+        known &= np.isfinite(grid[ELEVATION][::stride, ::stride])
+    code = np.where(known, np.round(np.clip(cost, 0.0, 1.0) * 254.0),
                     UNKNOWN_COST_CODE).astype(np.uint8)
     out = {"resolution": grid.resolution * stride, "origin": [float(v) for v in grid.origin],
            "shape": list(code.shape), "cost": pack_uint8(code), "label": None}

@@ -26,3 +26,18 @@ def test_packed_maps_round_trip_and_damage_is_refused():
         unpack_uint8(pack_uint8(a), (4, 4))
     with pytest.raises(ValueError, match="not a packed uint8 map"):
         unpack_uint8("%%%", (3, 4))
+
+
+def test_perceived_map_marks_unseen_cells_and_keeps_labels():
+    from marstta.bench.trace import UNKNOWN_COST_CODE, perceived_map
+    from marstta.core.grid import GridMap
+
+    elevation = np.zeros((8, 8))
+    elevation[:, 4:] = np.nan  # never seen: the analysis gives such cells a cost anyway
+    grid = GridMap.from_layers(0.1, (1.0, 2.0), elevation=elevation, cost=np.full((8, 8), 0.5),
+                               label=np.full((8, 8), 7, np.uint8))
+    stored = perceived_map(grid)  # every 2nd cell: 0.2 m
+    assert stored["shape"] == [4, 4] and stored["resolution"] == pytest.approx(0.2)
+    code = unpack_uint8(stored["cost"], (4, 4))
+    assert (code[:, :2] == 127).all() and (code[:, 2:] == UNKNOWN_COST_CODE).all()
+    assert (unpack_uint8(stored["label"], (4, 4)) == 7).all()

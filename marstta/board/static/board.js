@@ -224,7 +224,8 @@ function renderIndex(app) {
 
 function rowLabel(row) {
   const c = row.cells;
-  return [c.agent[1], c.perception[1], c.suite[1], c.family[1], c.difficulty[1]].join(" · ");
+  return [c.agent[0], c.perception[0], c.suite[0], c.family[0], c.difficulty[0]]
+    .filter(Boolean).join(" · ");
 }
 
 function renderFailures(app) {
