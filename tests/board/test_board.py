@@ -62,6 +62,9 @@ def site(results, tmp_path_factory) -> Path:
     record["code"] = {"version": "0.0.0", "commit": None, "changes": None}  # stale
     record["key"] = "legacy_" + record["key"]
     (old / "episodes" / "legacy.json").write_text(json.dumps(record))
+    failed = {"status": "error", "error": "RuntimeError: the episode broke", "key": "legacy_error",
+              "spec": record["spec"], "code": record["code"], "wall_time_s": 0.1}
+    (old / "episodes" / "legacy_error.json").write_text(json.dumps(failed))
     (old / "episodes" / "corrupt.json").write_text('{"spec": {"agent": ')
     out = tmp_path_factory.mktemp("site") / "board"
     assert main(["board", str(results), str(old), "--out", str(out)]) == 0
@@ -179,7 +182,7 @@ def test_leaderboard_equals_the_summary(browser, site, results):
     assert sorted(shown) == sorted(AGENTS) and len(rows) == len(AGENTS) + 1  # + the legacy
     assert all(r["mark"] == "current" for r in shown.values())
     assert [r["mark"] for r in rows if r["difficulty"] == "legacy"] == [
-        "stale: 1 episodes of other code than this"]
+        "stale: 2 episodes of other code than this"]
     summary = _summary_rows(results)
     for agent in AGENTS:
         for column, heading in SAME_AS_SUMMARY.items():
@@ -230,9 +233,11 @@ def test_task_failures_and_old_records_render(browser, site, results):
     legacy = sum("legacy_" in url for url in listed)
     assert sorted(u.rsplit("/", 1)[1] for u in listed if "legacy_" not in u) == sorted(
         f"{r['key']}.html" for r in failed)
-    assert legacy == (sorted(results.glob("episodes/*.json"))[0].stem
-                      in {r["key"] for r in failed})
-    legacy = next((site / "episodes").glob("legacy_*.html"))
+    assert legacy == 1 + (sorted(results.glob("episodes/*.json"))[0].stem
+                          in {r["key"] for r in failed})  # + the episode that broke
+    legacy = next(p for p in (site / "episodes").glob("legacy_*.html") if "error" not in p.name)
     _open(browser, legacy)
     missing = browser.find_element("css selector", "[data-testid=missing]").text
     assert "the map" in missing and "the timeline" in missing
+    _open(browser, site / "episodes" / "legacy_error.html")
+    assert "the episode broke" in browser.find_element("css selector", "pre.error").text
