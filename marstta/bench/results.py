@@ -8,22 +8,43 @@ from __future__ import annotations
 import numpy as np
 
 from .report import code_line
-from .stats import PLAN_RESULTS, aggregate, outcome_of, replan_summary, spl, wilson_interval
+from .stats import (
+    CROSS_TRACK_FIELDS,
+    PLAN_RESULTS,
+    aggregate,
+    outcome_of,
+    replan_summary,
+    spl,
+    wilson_interval,
+)
 
 GEOMETRY_ONLY = ("hybrid_geom", "astar_geom")
-#: The benchmark's targets: (what, agent or agents, perception, measure, comparison, bound).
+#: The benchmark's targets (issue 28): (what, agent or agents, perception, task family or
+#: None for all, measure, comparison, bound).
 TARGETS = (
-    ("hybrid_gep success, Navcam + learned classifier", ("hybrid_gep",), "navcam",
+    ("hybrid_gep success, Navcam + learned classifier", ("hybrid_gep",), "navcam", None,
      "success", ">=", 0.90),
-    ("hybrid_gep entrapments, Navcam + learned classifier", ("hybrid_gep",), "navcam",
-     "entrapped", "<=", 0.0),
-    ("hybrid_gep SPL, Navcam + learned classifier", ("hybrid_gep",), "navcam", "spl", ">=",
-     0.70),
-    ("straight-to-goal success (the tasks need a planner)", ("straight",), "navcam",
+    ("hybrid_gep success, ground truth", ("hybrid_gep",), "truth", None, "success", ">=",
+     0.95),
+    ("hybrid_gep entrapped or rolled over, Navcam", ("hybrid_gep",), "navcam", None,
+     "entrapped_or_rolled_over", "<=", 0.0),
+    ("hybrid_gep entrapped or rolled over, ground truth", ("hybrid_gep",), "truth", None,
+     "entrapped_or_rolled_over", "<=", 0.0),
+    ("hybrid_gep no path, Navcam", ("hybrid_gep",), "navcam", None, "no_path", "<=", 0.05),
+    ("hybrid_gep no path, ground truth", ("hybrid_gep",), "truth", None, "no_path", "<=",
+     0.05),
+    ("hybrid_gep SPL, Navcam + learned classifier", ("hybrid_gep",), "navcam", None, "spl",
+     ">=", 0.60),
+    ("hybrid_gep cross-track p90 (m; median of the episodes' p90), Navcam",
+     ("hybrid_gep",), "navcam", None, "cross_track_p90_m", "<=", 0.25),
+    ("hybrid_gep cross-track p90 (m; median of the episodes' p90), ground truth",
+     ("hybrid_gep",), "truth", None, "cross_track_p90_m", "<=", 0.25),
+    ("straight-to-goal success (the tasks need a planner)", ("straight",), "truth", None,
      "success", "<=", 0.50),
+    ("straight-to-goal success on `hazard` (near 0)", ("straight",), "truth", "hazard",
+     "success", "<=", 0.05),
     ("geometry-only planners entrapped (the tasks need the classes)", GEOMETRY_ONLY,
-     "navcam", "entrapped", ">=", 0.25),
-    ("hybrid_gep success, ground truth", ("hybrid_gep",), "truth", "success", ">=", 0.95),
+     "truth", None, "entrapped", ">=", 0.25),
 )
 #: A Navcam episode of a task this long (start to goal, m) should take at most this wall
 #: time (s) on one core.
@@ -100,12 +121,27 @@ def headline(records: list[dict], label: str) -> str:
     return sentence
 
 
+def family_of(record: dict) -> str | None:
+    """The task family of an episode record (its env's ``task_family``)."""
+    return record.get("env_config", {}).get("task_family")
+
+
 def measure(records: list[dict], measure_name: str) -> tuple[float, str]:
-    """(value, how it was counted) of a target's measure."""
+    """(value, how it was counted) of a target's measure: a share of outcomes
+    (``entrapped_or_rolled_over`` adds two), ``spl``, or the median over the episodes
+    of a per-episode number (``cross_track_p90_m``)."""
     if not records:
         return float("nan"), "not run"
     if measure_name == "spl":
         return spl(records), f"{len(records)} episodes"
+    if measure_name in CROSS_TRACK_FIELDS:
+        known = [r[measure_name] for r in records if r.get(measure_name) is not None]
+        if not known:
+            return float("nan"), "not recorded"
+        return float(np.median(known)), f"{len(known)} episodes"
+    if measure_name == "entrapped_or_rolled_over":
+        k = sum(share(records, o)[0] for o in ("entrapped", "rolled_over"))
+        return k / len(records), f"{k} of {len(records)}"
     k, n = share(records, measure_name)
     return k / n, f"{k} of {n}"
 
@@ -114,8 +150,9 @@ def targets_table(navcam: list[dict], truth: list[dict]) -> str:
     """Each target with what was measured and whether it is met."""
     runs = {"navcam": navcam, "truth": truth}
     lines = ["| target | bound | measured | met |", "|---|---|---|---|"]
-    for what, agents, run, name, op, bound in TARGETS:
-        value, counted = measure(of(runs[run], *agents), name)
+    for what, agents, run, family, name, op, bound in TARGETS:
+        records = [r for r in of(runs[run], *agents) if family in (None, family_of(r))]
+        value, counted = measure(records, name)
         met = "n/a" if not np.isfinite(value) else (
             "yes" if (value >= bound if op == ">=" else value <= bound) else "no")
         shown = f"{value:.2f} ({counted})" if np.isfinite(value) else counted

@@ -53,18 +53,28 @@ def test_the_headline_counts_the_records():
 
 
 def test_targets_are_judged_on_the_measured_numbers():
-    navcam = (run("hybrid_gep", ["success"] * 9 + ["no_path"])
-              + run("straight", ["success"] * 6 + ["entrapped"] * 4)
-              + run("astar_geom", ["entrapped"] * 2 + ["success"] * 8))
-    truth = run("hybrid_gep", ["success"] * 19 + ["timeout"])
+    hazard = {"env_config": {"task_family": "hazard"}}
+    navcam = (run("hybrid_gep", ["success"] * 9 + ["no_path"], cross_track_p90_m=0.2))
+    truth = (run("hybrid_gep", ["success"] * 18 + ["timeout", "rolled_over"])
+             + run("straight", ["success"] * 6 + ["entrapped"] * 4)
+             + run("straight", ["success"] + ["entrapped"] * 9, difficulty="hazard_tasks",
+                   **hazard)
+             + run("astar_geom", ["entrapped"] * 2 + ["success"] * 8))
     table = targets_table(navcam, truth)
     rows = {line.split("|")[1].strip(): line for line in table.splitlines()[2:]}
     gep = rows["hybrid_gep success, Navcam + learned classifier"]
     assert gep.endswith("| 0.90 (9 of 10) | yes |")
-    assert "0.60 (6 of 10) | no |" in rows["straight-to-goal success (the tasks need a planner)"]
+    assert "0.35 (7 of 20) | yes |" in rows["straight-to-goal success (the tasks need a planner)"]
+    assert "0.10 (1 of 10) | no |" in rows["straight-to-goal success on `hazard` (near 0)"]
     assert "0.20 (2 of 10) | no |" in rows[
         "geometry-only planners entrapped (the tasks need the classes)"]
-    assert "0.95 (19 of 20) | yes |" in rows["hybrid_gep success, ground truth"]
+    assert "0.90 (18 of 20) | no |" in rows["hybrid_gep success, ground truth"]
+    assert "0.05 (1 of 20) | no |" in rows["hybrid_gep entrapped or rolled over, ground truth"]
+    assert "0.10 (1 of 10) | no |" in rows["hybrid_gep no path, Navcam"]
+    assert "0.20 (10 episodes) | yes |" in rows[
+        "hybrid_gep cross-track p90 (m; median of the episodes' p90), Navcam"]
+    assert "not recorded | n/a |" in rows[
+        "hybrid_gep cross-track p90 (m; median of the episodes' p90), ground truth"]
     spl_row = rows["hybrid_gep SPL, Navcam + learned classifier"]
     assert re.search(r"\| 0\.81 \(10 episodes\) \| yes \|", spl_row)  # 9 * 18/20 / 10
     wall = [line for line in table.splitlines() if "wall time" in line][0]
