@@ -1,4 +1,4 @@
-"""Write docs/results.md from the runs of benchmark suite v1: the mission's chain (Navcam
+"""Write docs/results.md from the runs of benchmark suite v2: the mission's chain (Navcam
 and the learned classifier) as the headline, the ground-truth map beside it, the targets,
 why episodes end, the paper's forward-only planner, the Table 4 analog in closed loop
 and the Figure 6 ablation. Every sentence with a number is computed here from the
@@ -7,17 +7,13 @@ records.
 Reproduce the runs into fresh folders (a folder is resumed if it exists; records of
 other code are refused):
 
-    marstta bench --suite v1 --split test --suite-seeds 4 --perception navcam \\
-        --classifier learned --workers 2 --out results/v1_navcam \\
-        --agents hybrid_gep,astar_gep,hybrid_geom,astar_geom,straight
-    marstta bench --suite v1 --split test --suite-seeds 10 --workers 2 \\
-        --out results/v1_truth \\
-        --agents hybrid_gep,hybrid_gep_fwd,astar_gep,hybrid_geom,astar_geom,straight
-    marstta bench --suite v1 --split test --suite-seeds 10 --workers 2 \\
-        --out results/v1_rl --agents ppo,ppo_bc,straight,hybrid_gep
-    marstta bench --suite v1 --split test --suite-seeds 2 --perception navcam \\
-        --classifier learned --workers 2 --out results/v1_rl_navcam \\
-        --agents ppo,ppo_bc,straight
+    marstta bench --suite v2 --split test --suite-seeds 3 --perception navcam \\
+        --classifier learned --workers 2 --out results/v2_navcam --agents hybrid_gep
+    marstta bench --suite v2 --split test --suite-seeds 10 --workers 2 \\
+        --out results/v2_truth \\
+        --agents hybrid_gep,hybrid_gep_fwd,astar_gep,hybrid_geom,straight
+    marstta bench --suite v2 --split test --suite-seeds 10 --workers 2 \\
+        --out results/v2_rl --agents ppo,ppo_bc,straight,hybrid_gep
     python scripts/results_report.py
 
 The RL agents (the shipped policy and its warm start) are scored in their own runs, so that
@@ -155,11 +151,11 @@ def section(title: str, *body: str) -> list[str]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--navcam", type=Path, default=ROOT / "results" / "v1_navcam")
-    ap.add_argument("--truth", type=Path, default=ROOT / "results" / "v1_truth")
-    ap.add_argument("--rl", type=Path, default=ROOT / "results" / "v1_rl",
+    ap.add_argument("--navcam", type=Path, default=ROOT / "results" / "v2_navcam")
+    ap.add_argument("--truth", type=Path, default=ROOT / "results" / "v2_truth")
+    ap.add_argument("--rl", type=Path, default=ROOT / "results" / "v2_rl",
                     help="the RL baseline's run (ppo, ppo_bc, straight, hybrid_gep)")
-    ap.add_argument("--rl-navcam", type=Path, default=ROOT / "results" / "v1_rl_navcam")
+    ap.add_argument("--rl-navcam", type=Path, default=ROOT / "results" / "v2_rl_navcam")
     ap.add_argument("--table4-tasks", type=int, default=10,
                     help="tasks of the closed-loop Table 4 analog")
     args = ap.parse_args()
@@ -172,9 +168,11 @@ def main() -> None:
     text = [
         "# Results",
         "",
-        "Closed-loop runs of `MarsTTA-v0` on benchmark suite v1 (`crossing` tasks: start "
-        "and goal 15-30 m apart across sand, a rover path verified when the task is drawn; "
-        "`marstta.bench.SUITES`): each agent drives the rover through the MuJoCo physics "
+        "Closed-loop runs of `MarsTTA-v0` on benchmark suite v2 (frozen tasks shipped as "
+        "data, `assets/suites/v2.json`: `crossing` tasks, start and goal 15-30 m apart "
+        "across sand, and `hazard` tasks, whose straight line entraps or rolls the rover; a "
+        "rover path from perturbed starts verified when each task was drawn): each agent "
+        "drives the rover through the MuJoCo physics "
         "from the same start to the same goal of every task. Intervals are 95 % (Wilson "
         "for rates, Student t for means). SPL weights success by the ratio of the "
         "shortest feasible path to the distance driven. Every episode is counted under "

@@ -21,6 +21,7 @@ import math
 import multiprocessing
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -60,11 +61,12 @@ def discounted_returns(rewards: np.ndarray, dones: np.ndarray, gamma: float) -> 
 
 
 def demonstrations(make_env: Callable[[], gym.Env], teacher: str, n_steps: int,
-                   noise_std: float = 0.0, seed: int = 0) -> Demonstrations:
-    """Roll the agent ``teacher`` for ``n_steps`` steps in ``make_env()`` (episodes in
-    turn, the first reset with ``seed``), executing its actions plus Gaussian noise of
-    ``noise_std`` (clipped to [-1, 1]; drawn from ``seed``). An episode the teacher gives
-    up on (``no_path``) ends there."""
+                   noise_std: float = 0.0, seed: int = 0,
+                   teacher_options: dict[str, Any] | None = None) -> Demonstrations:
+    """Roll the agent ``teacher`` (made with ``teacher_options``) for ``n_steps`` steps in
+    ``make_env()`` (episodes in turn, the first reset with ``seed``), executing its
+    actions plus Gaussian noise of ``noise_std`` (clipped to [-1, 1]; drawn from
+    ``seed``). An episode the teacher gives up on (``no_path``) ends there."""
     n_steps = positive_int("n_steps", n_steps)
     non_negative("noise_std", noise_std)
     rng = np.random.default_rng(seed)
@@ -72,7 +74,8 @@ def demonstrations(make_env: Callable[[], gym.Env], teacher: str, n_steps: int,
     observations, actions, rewards, dones = [], [], [], []
     try:
         obs, info = env.reset(seed=seed)
-        agent = make_agent(teacher)
+        options = dict(teacher_options or {})
+        agent = make_agent(teacher, **options)
         agent.reset(env, obs, info)
         while len(actions) < n_steps:
             action = np.asarray(agent.act(obs, info), np.float32)
@@ -85,7 +88,7 @@ def demonstrations(make_env: Callable[[], gym.Env], teacher: str, n_steps: int,
             dones.append(done)
             if done:
                 obs, info = env.reset()
-                agent = make_agent(teacher)
+                agent = make_agent(teacher, **options)
                 agent.reset(env, obs, info)
     finally:
         env.close()

@@ -15,7 +15,9 @@ least ``MIN_CLEAR`` of the ``HELD_OUT`` episodes, the untrained network and stra
 most ``MAX_CONTROL``.
 
 Measured with ``MARSTTA_FAMILY=20`` (training seeds 0-19, one torch thread, AMD EPYC, at
-732cc3f; seeds 0 and 1 the same at 5353692): 20/20 members pass. Trained, passes clear in
+732cc3f, the navigator before its follower and margins of issue 28; seeds 0 and 1 the
+same at 5353692): 20/20 members pass. With the navigator of issue 28 as the teacher
+(``TEACHER_OPTIONS``), seed 0: 23/24 (2026-12-22; the wider family not re-measured). Trained, passes clear in
 /24 by seed 0-19: 22 24 24 20 23 23 24 23 24 18 21 23 21 23 21 20 24 22 23 23 (min 18,
 median 23); untrained 0/24 in every member; straight 0/24. The teacher itself passes
 clear in 24/24, with little room: its wheel centres pass 0.07-0.46 m from the sand's edge
@@ -48,6 +50,7 @@ from marstta.core.classes import TerrainClass
 from marstta.envs.soils import SAND_KINDS_KEY
 from marstta.envs.terrain import Terrain
 from marstta.nav.agents import make_agent
+from marstta.planners.margins import PlanningMargins
 from marstta.rl.imitation import demonstrations, warm_start
 from marstta.rl.policy import MarsTTAExtractor
 from marstta.rl.train import NORM_OBS_KEYS
@@ -75,6 +78,11 @@ STALL_M = 0.1
 
 #: the training run: DART demonstrations of the teacher, behaviour cloning, then PPO
 TEACHER = "hybrid_gep"
+#: the teacher plans without the clearance band beside the sand (keeping the band's
+#: decaying cost): in this fork, a lane half covered by sand, the band's wider berth is a
+#: sharper swerve than 4000 demonstration steps clone (training seed 0: 11-12/24 with the
+#: band, 23/24 without)
+TEACHER_OPTIONS = {"margins": PlanningMargins(clearance_m=0.0)}
 DEMO_STEPS = 4000
 DART_NOISE = 0.5
 BC_EPOCHS = 40
@@ -189,7 +197,7 @@ def training_run(seed: int) -> dict[str, int]:
     model = PPO("MultiInputPolicy", venv, **kwargs)
     # the demonstrations' own seed, away from the PPO seeds (the env's resets)
     demos = demonstrations(two_choice_env, TEACHER, DEMO_STEPS, noise_std=DART_NOISE,
-                           seed=100 + seed)
+                           seed=100 + seed, teacher_options=TEACHER_OPTIONS)
     warm_start(model, demos, epochs=BC_EPOCHS)
     model.learn(PPO_STEPS)
     result = {"trained": passes_clear(policy_actor(model, venv)),
