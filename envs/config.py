@@ -65,12 +65,15 @@ class MarsTTAConfig:
     #: start and goal are joined by ground this clear of impassable cells (half a width+)
     corridor_clearance_m: float = 0.6
     #: task family (marstta.envs.tasks.TASK_FAMILIES): "any" (start and goal
-    #: ``goal_distance_*`` apart) or "crossing" (``crossing_distance_m`` apart, the straight
-    #: segment over ``crossing_min_sand_m`` of sand or impassable ground, a reference plan
-    #: of the rover, reverse legs allowed, reaching the goal)
+    #: ``goal_distance_*`` apart), "crossing" (``crossing_distance_m`` apart, the straight
+    #: segment over ``crossing_min_sand_m`` of sand or impassable ground) or "hazard" (as
+    #: far apart, the start facing the goal, the segment over ``hazard_min_trap_m`` of
+    #: drift sand, which entraps the rover); for both, a reference plan with the
+    #: navigator's margins reaching the goal from the start and the poses around it
     task_family: str = "any"
     crossing_distance_m: tuple[float, float] = (15.0, 30.0)
     crossing_min_sand_m: float = 2.0
+    hazard_min_trap_m: float = 2.0
     #: termination limits
     roll_limit_deg: float = 30.0
     pitch_limit_deg: float = 30.0
@@ -160,6 +163,7 @@ class MarsTTAConfig:
                              f"got {pair!r}")
         object.__setattr__(self, "crossing_distance_m", (float(pair[0]), float(pair[1])))
         positive("crossing_min_sand_m", self.crossing_min_sand_m)
+        positive("hazard_min_trap_m", self.hazard_min_trap_m)
         if self.control_dt_s < self.timestep_s:
             raise ValueError("control_dt_s must be at least one timestep_s")
         if self.perception not in PERCEPTIONS:

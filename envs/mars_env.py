@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from collections import OrderedDict
@@ -16,8 +17,8 @@ import numpy as np
 from gymnasium import spaces, utils
 
 from marstta.core.grid import ELEVATION, GROUND, LABEL, GridMap
+from marstta.core.rover import RoverSpec
 from marstta.core.validation import float_array
-from marstta.planners import PlannerParams, plan
 from marstta.tta.classifier import make_classifier
 from marstta.tta.stereo import StereoParams
 
@@ -31,7 +32,7 @@ from .perception import GroundTruthMap, NavcamMap
 from .rover import MARS_GRAVITY, STEERED, WHEELS, check_model, wheel_commands
 from .scene import MAX_TEXTURE_SIDE, Scene, SceneSettings, build_scene
 from .soils import GROUNDS, SAND_KINDS_KEY, ground_map
-from .tasks import Task, TaskSampler
+from .tasks import ReferencePlan, Task, TaskSampler
 from .terrain import Terrain, check_difficulty, generate_terrain, terrain_texture
 from .terramechanics import BRAKED_SPIN_RADPS, WheelParams, WheelSoil
 
@@ -46,13 +47,6 @@ NAVCAM_TEXEL_M = 0.02
 #: Contact faces steeper than this (degrees from horizontal) count as obstacle faces.
 IMPACT_FACE_DEG = 45.0
 
-#: Limits of the reference plan that admits a ``crossing`` task (expansions bound it, so
-#: a task does not depend on the machine's speed; the time is only a guard against a hang,
-#: far above any search: the first plan of a process with a cold numba cache spends minutes
-#: compiling inside it on a loaded machine, and a tighter guard then changed the task).
-REFERENCE_EXPANSIONS = 300_000
-REFERENCE_TIME_S = 900.0
-
 #: Margin (m) beyond the rover's body radius within which Navcam points are its own.
 BODY_MARGIN_M = 0.15
 
@@ -60,19 +54,45 @@ BODY_MARGIN_M = 0.15
 MAX_TERRAIN_DRAWS = 4
 
 #: The keys of ``reset(options=...)`` (see the class docstring); any other is refused.
-RESET_OPTIONS = ("terrain", "terrain_seed", "start", "goal", "difficulty", "path")
+RESET_OPTIONS = ("terrain", "terrain_seed", "start", "goal", "difficulty", "path",
+                 "terrain_sha256")
 
 
 @dataclass(frozen=True)
 class _World:
     """What the env builds once per terrain: its scene, the analysed ground truth, the
-    wheel-ground layers and the task sampler (kept by the terrain pool)."""
+    wheel-ground layers, the task sampler and its feasibility check (kept by the terrain
+    pool)."""
 
     terrain: Terrain
     scene: Scene
     truth: GroundTruthMap
     labels: GridMap
     tasks: TaskSampler
+    reference: ReferencePlan
+
+
+def map_margin(rover: RoverSpec, resolution: float) -> float:
+    """The distance (m) from the terrain's edge within which the rover's centre ends an
+    episode ``left_map``: half the rover's length, a wheel radius and a heightfield cell
+    of ``resolution`` (m)."""
+    return rover.length_m / 2.0 + rover.wheel_radius_m + resolution
+
+
+def wheel_grounds(terrain: Terrain) -> np.ndarray:
+    """Wheel-model ground id per cell (uint8, the terrain's shape): sand kinds from the
+    terrain's metadata, else drawn from its seed with its generation's weights."""
+    return ground_map(terrain.labels, terrain.seed, terrain.metadata.get(SAND_KINDS_KEY),
+                      terrain.params.get("sand_kind_weights"))
+
+
+def terrain_sha256(terrain: Terrain) -> str:
+    """SHA-256 (hex) of ``terrain`` as the wheels meet it: the bytes of its height
+    (float32) and label (uint8) arrays and of its :func:`wheel_grounds` (the sand kinds)."""
+    h = hashlib.sha256()
+    for a in (terrain.height, terrain.labels, wheel_grounds(terrain)):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
 
 
 def _euler(xmat: np.ndarray) -> tuple[float, float, float]:
@@ -179,20 +199,25 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     ``terrain`` (a :class:`Terrain` or the path of a saved one), ``terrain_seed`` (the
     generated terrain of this seed), ``start`` (x, y, yaw),
     ``goal`` (x, y), ``difficulty`` (a preset name), ``path`` ((K, 2) planned path,
-    drawn by ``rgb_array``); another key, or a start or goal off the map (nearer the
-    terrain's edge than ``env.map_margin_m``, where the episode would end ``left_map``),
-    raises ``ValueError``. Without ``terrain`` or ``terrain_seed`` a reset generates a
-    terrain (each reset, or only the first with ``new_terrain_each_reset=False``): a new
+    drawn by ``rgb_array``), ``terrain_sha256`` (the terrain must hash to this
+    :attr:`terrain_sha256`: a frozen task, e.g. of suite v2, runs on its own terrain or
+    not at all); another key, a start or goal off the map (nearer the terrain's edge
+    than ``env.map_margin_m``, where the episode would end ``left_map``) or a digest
+    mismatch raises ``ValueError``. Without ``terrain`` or ``terrain_seed`` a reset
+    generates a terrain (each reset, or only the first with ``new_terrain_each_reset=False``): a new
     seed from ``self.np_random``, or with ``terrain_pool=K`` one of K fixed seeds, whose
     scene, analysis and task sampler are built once and kept (a pooled reset then costs
     the task draw and the settling alone). Unset start and goal are drawn from ``self.np_random``
     on passable ground (cost < 1 within ``clearance_m``), joined by ground clear within
     ``corridor_clearance_m``, at a distance in ``[goal_distance_min_m,
     goal_distance_max_m]``, the start heading within 45 degrees of the goal's bearing;
-    with ``task_family="crossing"`` they are ``crossing_distance_m`` apart, the straight
+    with ``task_family="crossing"`` they are ``crossing_distance_m`` apart and the straight
     segment between them crosses ``crossing_min_sand_m`` of sand (else impassable
-    ground) and hybrid A* for the rover (reverse legs allowed) reaches the goal on the
-    ground truth
+    ground); with ``"hazard"`` they are as far apart, the start faces the goal and the
+    segment runs over ``hazard_min_trap_m`` of drift sand on the centre line and both
+    wheel tracks; for both, hybrid A* planning as the navigator does (its steering
+    reserve, map-edge band and clearance, reverse legs allowed) reaches the goal on the
+    ground truth from every pose of :func:`~marstta.envs.tasks.perturbed_starts`
     (:mod:`marstta.envs.tasks`). A generated terrain that holds no task of the family is
     replaced by a new draw (at most ``MAX_TERRAIN_DRAWS`` terrains). ``env.task`` (a
     :class:`~marstta.envs.tasks.Task`) says what the episode's segment crosses.
@@ -309,7 +334,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             # everything _build_world reads
             key = (seed, difficulty, cfg.terrain_size_m, cfg.terrain_resolution_m,
                    cfg.cost_map_resolution_m, cfg.clearance_m, cfg.corridor_clearance_m,
-                   cfg.perception, cfg.navcam_images)
+                   cfg.goal_tolerance_m, cfg.perception, cfg.navcam_images)
             world = self._pool.get(key)
             if world is not None:
                 self._pool.move_to_end(key)
@@ -339,9 +364,12 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         truth = GroundTruthMap(terrain, cfg.cost_map_resolution_m)
         labels = GridMap.from_layers(terrain.resolution, terrain.origin,
                                      **{LABEL: terrain.labels,
-                                        GROUND: self._ground_map(terrain)})
+                                        GROUND: wheel_grounds(terrain)})
+        margin = map_margin(self.rover, scene.physics_terrain.resolution)
         return _World(terrain, scene, truth, labels,
-                      TaskSampler(truth.grid, cfg.clearance_m, cfg.corridor_clearance_m))
+                      TaskSampler(truth.grid, cfg.clearance_m, cfg.corridor_clearance_m,
+                                  grounds=labels),
+                      ReferencePlan(truth.grid, self.rover, margin, cfg.goal_tolerance_m))
 
     def _set_terrain(self, terrain: Terrain, world: _World | None = None) -> None:
         """Make ``terrain`` the episode's (``world``: what was built for it before)."""
@@ -383,19 +411,12 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         else:
             self.perception = self._truth
 
-    @staticmethod
-    def _ground_map(terrain: Terrain) -> np.ndarray:
-        """Wheel-model ground id per cell: sand kinds from the terrain's metadata, else
-        drawn from its seed with its generation's weights."""
-        return ground_map(terrain.labels, terrain.seed, terrain.metadata.get(SAND_KINDS_KEY),
-                          terrain.params.get("sand_kind_weights"))
-
     def _draw_task(self, redraw_terrain: bool, options: dict) -> Task:
-        """A task of the configured family from ``self.np_random``; a ``crossing`` task is
-        kept only when hybrid A* for this rover reaches its goal on the ground truth. A
-        terrain generated for this reset that holds no such task is replaced by a new
-        one (at most :data:`MAX_TERRAIN_DRAWS` in all) when ``redraw_terrain``; the
-        ``ValueError`` of the last names its terrain."""
+        """A task of the configured family from ``self.np_random``; a ``crossing`` or
+        ``hazard`` task is kept only when the world's :class:`ReferencePlan` reaches its
+        goal from every perturbed start. A terrain generated for this reset that holds no
+        such task is replaced by a new one (at most :data:`MAX_TERRAIN_DRAWS` in all) when
+        ``redraw_terrain``; the ``ValueError`` of the last names its terrain."""
         draws = 1
         while True:
             try:
@@ -412,29 +433,14 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
 
     def _sample_task(self) -> Task:
         cfg = self.config
-        if cfg.task_family == "crossing":
-            return self._tasks.sample(self.np_random, cfg.crossing_distance_m,
-                                      cfg.edge_margin_m, "crossing", cfg.crossing_min_sand_m,
-                                      feasible=self._reference_plan_reaches)
-        return self._tasks.sample(self.np_random,
-                                  (cfg.goal_distance_min_m, cfg.goal_distance_max_m),
-                                  cfg.edge_margin_m)
-
-    def _reference_plan_reaches(self, start: np.ndarray, goal: np.ndarray) -> bool:
-        """True when hybrid A* with this rover's footprint and turning radius, reverse legs
-        allowed, finds a path from ``start`` to within the goal tolerance of ``goal`` on
-        the ground truth. (Forward-only, the paper's planner, admits few: 2 of 126
-        candidate crossing tasks on ``sand_field`` terrains 0-2, whose starts have 1 m of
-        clearance, against the first candidate of every task with reverse legs.)"""
-        params = PlannerParams(rover=self.rover, max_expansions=REFERENCE_EXPANSIONS,
-                               max_time_s=REFERENCE_TIME_S, allow_reverse=True,
-                               goal_tolerance_m=self.config.goal_tolerance_m,
-                               goal_tolerance_yaw_deg=180.0)
-        try:
-            return plan(self._truth.grid, start, goal, planner="hybrid_astar",
-                        params=params).ok
-        except ValueError:  # start or goal on ground the analysis forbids
-            return False
+        if cfg.task_family == "any":
+            return self._tasks.sample(self.np_random,
+                                      (cfg.goal_distance_min_m, cfg.goal_distance_max_m),
+                                      cfg.edge_margin_m)
+        return self._tasks.sample(self.np_random, cfg.crossing_distance_m, cfg.edge_margin_m,
+                                  cfg.task_family, cfg.crossing_min_sand_m,
+                                  feasible=self._world.reference,
+                                  min_trap_m=cfg.hazard_min_trap_m, track_m=self.rover.track_m)
 
     def _place(self, start: np.ndarray) -> None:
         m, d, t = self.model, self.data, self._scene.physics_terrain
@@ -464,6 +470,7 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         super().reset(seed=seed)
         options = self._check_options(options)
         generated = self._load_terrain(options)
+        self._check_digest(options.get("terrain_sha256"))
         start = self._given_point(options, "start", "(x, y, yaw)", 3)
         goal = self._given_point(options, "goal", "(x, y)", 2)
         path = options.get("path")
@@ -496,6 +503,29 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
         if self.render_mode == "human":
             self.render()
         return self._last_obs, info
+
+    @property
+    def terrain_sha256(self) -> str:
+        """:func:`terrain_sha256` of the episode's terrain."""
+        return terrain_sha256(self.terrain)
+
+    def _check_digest(self, expected: Any) -> None:
+        """``ValueError`` unless ``expected`` (None: not checked) is the
+        :attr:`terrain_sha256` of the terrain just loaded."""
+        if expected is None:
+            return
+        if not isinstance(expected, str) or len(expected) != 64 or \
+                set(expected) - set("0123456789abcdef"):
+            raise ValueError(f"options['terrain_sha256'] must be a 64-digit hex SHA-256, "
+                             f"got {expected!r}")
+        if expected != self.terrain_sha256:
+            t = self.terrain
+            which = ("the given terrain" if t.seed is None else
+                     f"the terrain of seed {t.seed} ({t.params.get('difficulty')})")
+            raise ValueError(f"terrain digest mismatch: {which} hashes to "
+                             f"{self.terrain_sha256[:16]}..., the task expects "
+                             f"{expected[:16]}...: this code or these env settings generate "
+                             f"another terrain than the one the task was frozen on")
 
     def _given_point(self, options: dict, key: str, form: str, size: int) -> np.ndarray | None:
         """``options[key]``: None when unset, else ``size`` finite numbers ``form``
@@ -621,9 +651,8 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     @property
     def map_margin_m(self) -> float:
         """The rover's centre must stay this far (m) inside the terrain's edge, or the
-        episode ends ``left_map``: half the rover's length, a wheel radius and a cell."""
-        return (self.rover.length_m / 2.0 + self.rover.wheel_radius_m
-                + self._scene.physics_terrain.resolution)
+        episode ends ``left_map`` (:func:`map_margin`)."""
+        return map_margin(self.rover, self._scene.physics_terrain.resolution)
 
     def _on_map(self, xy: np.ndarray) -> bool:
         lo, hi = self._map_lo, self._map_hi

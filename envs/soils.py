@@ -170,6 +170,11 @@ ROCK = RigidGround("rock", 35.0, "modelling choice: rock-on-metal grip tan(35 de
 SAND_KINDS: dict[str, Soil] = {"firm": FIRM_SAND, "loose": LOOSE_SAND, "drift": DRIFT_SAND}
 SAND_KIND_WEIGHTS: dict[str, float] = {"firm": 0.3, "loose": 0.4, "drift": 0.3}
 
+#: The sand kinds that entrap this rover on the flat: ``scripts/bench_soil.py`` drives it
+#: over flat strips of each kind (docs/benchmarks.md, section soil): drift sand entraps it
+#: within a metre of a 2, 4 or 8 m strip, firm and loose sand are crossed.
+ENTRAPPING_SAND_KINDS = ("drift",)
+
 #: Every ground of the wheel model, indexed by ground id (the values of
 #: :func:`ground_map`): Mars soil, compacted soil, rock, then the sand kinds.
 GROUNDS: tuple[Soil | RigidGround, ...] = (MARS_SOIL, COMPACTED_SOIL, ROCK,
@@ -177,6 +182,8 @@ GROUNDS: tuple[Soil | RigidGround, ...] = (MARS_SOIL, COMPACTED_SOIL, ROCK,
 #: Ground id of each sand kind.
 SAND_GROUND_ID: dict[str, int] = {kind: GROUNDS.index(soil)
                                   for kind, soil in SAND_KINDS.items()}
+#: Ground ids of :data:`ENTRAPPING_SAND_KINDS`.
+ENTRAPPING_GROUND_IDS: tuple[int, ...] = tuple(SAND_GROUND_ID[k] for k in ENTRAPPING_SAND_KINDS)
 
 
 def _class_ground() -> np.ndarray:

@@ -8,7 +8,7 @@ writes the CSV, Markdown table and plots.
 from .runner import run_benchmark
 from .spec import EpisodeSpec, make_specs, parse_seeds
 from .stats import aggregate
-from .suite import SUITES, Suite, get_suite
+from .suite import FROZEN_SUITES, SUITES, FrozenSuite, Suite, get_suite
 
-__all__ = ["EpisodeSpec", "SUITES", "Suite", "aggregate", "get_suite", "make_specs",
-           "parse_seeds", "run_benchmark"]
+__all__ = ["EpisodeSpec", "FROZEN_SUITES", "FrozenSuite", "SUITES", "Suite", "aggregate",
+           "get_suite", "make_specs", "parse_seeds", "run_benchmark"]

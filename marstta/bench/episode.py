@@ -159,7 +159,7 @@ def run_episode(spec: Any) -> dict[str, Any]:
                    **spec.env)
     try:
         agent = make_agent(spec.agent, perception=spec.perception, **spec.agent_options)
-        result = rollout(env, agent, spec.seed)
+        result = rollout(env, agent, spec.seed, spec.reset_options())
         result["env_config"] = env.unwrapped.config_dict()
     finally:
         env.close()

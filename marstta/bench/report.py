@@ -7,10 +7,10 @@ import math
 from pathlib import Path
 from typing import Any
 
-from .stats import MEANS, OUTCOMES, aggregate
+from .stats import MEANS, OUTCOMES, aggregate, family_of
 
 #: Episode fields written to the CSV, in order (lists and dicts are left out).
-CSV_FIELDS = ("key", "agent", "seed", "difficulty", "perception", "status", "outcome",
+CSV_FIELDS = ("key", "agent", "seed", "difficulty", "family", "perception", "status", "outcome",
               "success", "collisions", "rolled_over", "entrapped", "time_to_goal_s",
               "sim_time_s", "path_length_m", "reference_length_m", "straight_line_m",
               "final_distance_m", "mean_slip", "mean_sinkage_m", "max_sinkage_m",
@@ -27,6 +27,7 @@ def write_csv(records: list[dict[str, Any]], path: Path) -> Path:
         for r in records:
             spec = r.get("spec", {})
             w.writerow({**{k: spec.get(k) for k in ("agent", "seed", "difficulty", "perception")},
+                        "family": family_of(r) if spec else None,
                         **{k: v for k, v in r.items() if not isinstance(v, list | dict)},
                         **r.get("code", {})})
     return path
@@ -41,14 +42,17 @@ def _fmt(mean: float, low: float, high: float, digits: int = 2) -> str:
 
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:
-    """Per-agent table: success rate, SPL, failure causes and means with 95% intervals."""
-    head = ["agent", "episodes", "success [95% CI]", "SPL", "entrapped", "rolled over",
-            "no path", "timeout", "other failures"] + [label for _, label in MEANS]
+    """Per-agent table (per agent and family for rows of ``aggregate(by_family=True)``):
+    success rate, SPL, failure causes and means with 95% intervals."""
+    family = bool(rows) and "family" in rows[0]
+    head = ["agent"] + ["family"] * family + [
+        "episodes", "success [95% CI]", "SPL", "entrapped", "rolled over", "no path",
+        "timeout", "other failures"] + [label for _, label in MEANS]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     shown = ("success", "entrapped", "rolled_over", "no_path", "timeout")
     for r in rows:
         other = sum(r[f"n_{o}"] for o in OUTCOMES if o not in shown)
-        cells = [r["agent"], str(r["episodes"]),
+        cells = [r["agent"]] + [r["family"]] * family + [str(r["episodes"]),
                  _fmt(r["success_rate"], r["success_low"], r["success_high"]),
                  f"{r['spl']:.2f}", str(r["n_entrapped"]), str(r["n_rolled_over"]),
                  str(r["n_no_path"]), str(r["n_timeout"]), str(other)]
@@ -64,8 +68,12 @@ def write_report(records: list[dict[str, Any]], out_dir: Path) -> list[Path]:
     md = out_dir / "summary.md"
     suites = sorted({r.get("spec", {}).get("suite", "") for r in records} - {""})
     suite = f"Suite: {', '.join(suites)}.\n\n" if suites else ""
+    per_family = ""
+    if len({family_of(r) for r in records}) > 1:
+        per_family = ("\n## Per task family\n\n"
+                      + markdown_table(aggregate(records, by_family=True)) + "\n")
     md.write_text("# Benchmark summary\n\n" + suite + code_line(records) + "\n\n"
-                  + markdown_table(aggregate(records)) + "\n")
+                  + markdown_table(aggregate(records)) + "\n" + per_family)
     return [write_csv(records, out_dir / "episodes.csv"), md]
 
 

@@ -8,7 +8,15 @@ from __future__ import annotations
 import numpy as np
 
 from .report import code_line
-from .stats import PLAN_RESULTS, aggregate, outcome_of, replan_summary, spl, wilson_interval
+from .stats import (
+    PLAN_RESULTS,
+    aggregate,
+    family_of,
+    outcome_of,
+    replan_summary,
+    spl,
+    wilson_interval,
+)
 
 GEOMETRY_ONLY = ("hybrid_geom", "astar_geom")
 #: The benchmark's targets: (what, agent or agents, perception, measure, comparison, bound).
@@ -68,14 +76,21 @@ def scope(records: list[dict]) -> str:
 
 
 def per_difficulty(records: list[dict]) -> str:
-    """Success and entrapments per agent and difficulty."""
-    difficulties = sorted({r["spec"]["difficulty"] for r in records})
+    """Success and entrapments per agent and difficulty (per task family and difficulty
+    when the records hold several families)."""
+    families = sorted({family_of(r) for r in records})
+
+    def column(r: dict) -> str:
+        d = r["spec"]["difficulty"]
+        return f"{family_of(r)} {d}" if len(families) > 1 else d
+
+    difficulties = sorted({column(r) for r in records})
     head = "| agent | " + " | ".join(f"{d}: success | {d}: entrapped" for d in difficulties)
     lines = [head + " |", "|---|" + "---|---|" * len(difficulties)]
     for row in aggregate(records):
         cells = []
         for d in difficulties:
-            mine = [r for r in of(records, row["agent"]) if r["spec"]["difficulty"] == d]
+            mine = [r for r in of(records, row["agent"]) if column(r) == d]
             k, n = share(mine, "success")
             e, _ = share(mine, "entrapped")
             cells += [f"{k}/{n}", str(e)]

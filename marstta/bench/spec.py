@@ -16,6 +16,8 @@ MAX_SEEDS = 1_000_000
 
 #: Settings of an episode that are fields of the spec itself, not ``env`` overrides.
 SPEC_SETTINGS = ("difficulty", "perception")
+#: Keys of a spec's ``task``: the reset options of a frozen task (``MarsTTA-v0``).
+TASK_KEYS = ("start", "goal", "terrain_sha256")
 
 
 @dataclass(frozen=True)
@@ -27,7 +29,10 @@ class EpisodeSpec:
     ``agent_options`` keyword arguments of the agent; ``suite`` names the suite and
     split the episode belongs to (``"v1/test"``; empty outside a suite). The episode's
     start and goal are drawn by the environment from ``seed``, so every agent meets the
-    same task.
+    same task, unless ``task`` fixes them (a frozen task of a suite file): then ``seed``
+    is the terrain's seed and ``task`` holds the reset options :data:`TASK_KEYS`
+    (``start`` (x, y, yaw), ``goal`` (x, y), ``terrain_sha256``: the env refuses a
+    terrain that does not hash to it).
     """
 
     agent: str
@@ -37,6 +42,7 @@ class EpisodeSpec:
     env: dict[str, Any] = field(default_factory=dict)
     agent_options: dict[str, Any] = field(default_factory=dict)
     suite: str = ""
+    task: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.suite and not _NAME.match(self.suite.replace("/", "_")):
@@ -46,15 +52,24 @@ class EpisodeSpec:
                 raise ValueError(f"{name} must be a plain name, got {getattr(self, name)!r}")
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
-        for name in ("env", "agent_options"):
+        for name in ("env", "agent_options", "task"):
             if not isinstance(getattr(self, name), dict):
                 raise ValueError(f"{name} must be a dict, got {getattr(self, name)!r}")
+        if self.task and set(self.task) != set(TASK_KEYS):
+            raise ValueError(f"task must hold exactly {list(TASK_KEYS)}, got "
+                             f"{sorted(self.task, key=str)}")
         own = sorted(set(self.env) & set(SPEC_SETTINGS))
         if own:
             raise ValueError(f"env sets {own}: the spec's own settings (marstta bench "
                              f"{', '.join('--' + n for n in own)}), not env overrides")
         json.dumps(self.env)  # settings must be JSON, so that results can be stored
         json.dumps(self.agent_options)
+        json.dumps(self.task)
+
+    def reset_options(self) -> dict[str, Any] | None:
+        """The ``reset(options=...)`` of the episode: the frozen task on the terrain of
+        ``seed``, or None (the env draws the task)."""
+        return {"terrain_seed": self.seed, **self.task} if self.task else None
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -65,6 +80,8 @@ class EpisodeSpec:
         named = {"env": self.env, "agent": self.agent_options}
         if self.suite:  # outside a suite the keys stay those of earlier versions
             named["suite"] = self.suite
+        if self.task:
+            named["task"] = self.task
         settings = json.dumps(named, sort_keys=True)
         digest = hashlib.sha1(settings.encode()).hexdigest()[:8]
         return f"{self.agent}__{self.difficulty}__{self.perception}__s{self.seed:06d}__{digest}"

@@ -85,18 +85,28 @@ def spl(records: list[dict[str, Any]]) -> float:
     return float(np.mean(terms))
 
 
-def aggregate(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per agent (in first-seen order) with counts, rates, SPL and mean intervals."""
-    by_agent: dict[str, list[dict[str, Any]]] = defaultdict(list)
+def family_of(record: dict[str, Any]) -> str:
+    """The task family of an episode record (its env's ``task_family``; ``any`` unset)."""
+    return record["spec"].get("env", {}).get("task_family", "any")
+
+
+def aggregate(records: list[dict[str, Any]], by_family: bool = False) -> list[dict[str, Any]]:
+    """One row per agent (in first-seen order), or per agent and task family
+    (:func:`family_of`, then a ``family`` field) with ``by_family``, with counts, rates,
+    SPL and mean intervals."""
+    groups: dict[tuple[str, ...], list[dict[str, Any]]] = defaultdict(list)
     for r in records:
-        by_agent[r["spec"]["agent"]].append(r)
+        key = (r["spec"]["agent"], family_of(r)) if by_family else (r["spec"]["agent"],)
+        groups[key].append(r)
     rows = []
-    for agent, recs in by_agent.items():
+    for key, recs in groups.items():
         n = len(recs)
         wins = sum(bool(r.get("success")) for r in recs)
         lo, hi = wilson_interval(wins, n)
-        row: dict[str, Any] = {"agent": agent, "episodes": n, "success_rate": wins / n,
+        row: dict[str, Any] = {"agent": key[0], "episodes": n, "success_rate": wins / n,
                                "success_low": lo, "success_high": hi, "spl": spl(recs)}
+        if by_family:
+            row["family"] = key[1]
         ends = [outcome_of(r) for r in recs]
         for outcome in OUTCOMES:
             row[f"n_{outcome}"] = ends.count(outcome)
