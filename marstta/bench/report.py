@@ -45,14 +45,14 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     """Per-agent table (per agent and family for rows of ``aggregate(by_family=True)``):
     success rate, SPL, failure causes and means with 95% intervals."""
     family = bool(rows) and "family" in rows[0]
-    head = ["agent"] + ["family"] * family + [
+    head = ["agent"] + (["family"] if family else []) + [
         "episodes", "success [95% CI]", "SPL", "entrapped", "rolled over", "no path",
         "timeout", "other failures"] + [label for _, label in MEANS]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     shown = ("success", "entrapped", "rolled_over", "no_path", "timeout")
     for r in rows:
         other = sum(r[f"n_{o}"] for o in OUTCOMES if o not in shown)
-        cells = [r["agent"]] + [r["family"]] * family + [str(r["episodes"]),
+        cells = [r["agent"]] + ([r["family"]] if family else []) + [str(r["episodes"]),
                  _fmt(r["success_rate"], r["success_low"], r["success_high"]),
                  f"{r['spl']:.2f}", str(r["n_entrapped"]), str(r["n_rolled_over"]),
                  str(r["n_no_path"]), str(r["n_timeout"]), str(other)]
