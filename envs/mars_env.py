@@ -482,7 +482,8 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
             goal = drawn.goal if goal is None else goal
         if given:
             sand, blocked = self._tasks.segment(start[:2], goal)
-            drawn = Task(start, goal, "given", float(sand[0]), float(blocked[0]))
+            trap = self._tasks.trap_run(start[:2], goal, self.rover.track_m)
+            drawn = Task(start, goal, "given", float(sand[0]), float(blocked[0]), float(trap[0]))
         self.goal = goal
         self.task = drawn
         self._place(start)

@@ -23,7 +23,7 @@ from benchmd import machine_line, write_section  # noqa: E402
 from marstta.bench import get_suite  # noqa: E402
 from marstta.core.grid import GROUND, LABEL, GridMap  # noqa: E402
 from marstta.envs import MarsTTAEnv  # noqa: E402
-from marstta.envs.mars_env import wheel_grounds  # noqa: E402
+from marstta.envs.mars_env import MAX_TERRAIN_DRAWS, wheel_grounds  # noqa: E402
 from marstta.envs.tasks import (  # noqa: E402
     MAX_FEASIBILITY_CHECKS,
     REFERENCE_EXPANSIONS,
@@ -37,22 +37,30 @@ from marstta.planners import PlannerParams, plan  # noqa: E402
 
 def family_stats(family: str, difficulty: str, seeds: tuple[int, ...],
                  min_sand_m: float) -> dict[str, float]:
-    """Shares and medians over one reset per seed (a fresh terrain each)."""
+    """Shares and medians over one reset per seed (a fresh terrain each, up to the env's
+    ``MAX_TERRAIN_DRAWS``); ``failed`` counts the resets that found no task at all."""
     env = MarsTTAEnv(difficulty=difficulty, task_family=family)
-    dist, sand, blocked, reset_s = [], [], [], []
+    dist, sand, blocked, trap, reset_s = [], [], [], [], []
+    failed = 0
     try:
         for seed in seeds:
             t0 = time.perf_counter()
-            env.reset(seed=seed)
+            try:
+                env.reset(seed=seed)
+            except ValueError:
+                failed += 1
+                continue
             reset_s.append(time.perf_counter() - t0)
             task = env.task
             dist.append(float(np.hypot(*(task.goal - task.start[:2]))))
             sand.append(task.sand_m)
             blocked.append(task.blocked_m)
+            trap.append(task.trap_m)
     finally:
         env.close()
     sand_a, blocked_a = np.array(sand), np.array(blocked)
-    return {"tasks": len(seeds), "distance_m": float(np.median(dist)),
+    return {"tasks": len(dist), "failed": failed, "distance_m": float(np.median(dist)),
+            "trap_m": float(np.median(trap)),
             "over_sand": float(np.mean(sand_a > 0.0)),
             "over_min_sand": float(np.mean(sand_a >= min_sand_m)),
             "over_blocked": float(np.mean(blocked_a > 0.0)),
@@ -123,16 +131,17 @@ def main() -> None:
     suite = get_suite(args.suite)
     seeds = suite.seeds(args.split, args.first)
     min_sand = MarsTTAEnv().config.crossing_min_sand_m
-    rows = ["| family | difficulty | tasks | median distance (m) | line over sand | "
-            f"over >= {min_sand:g} m of sand | over impassable ground | median sand on the "
-            "line (m) | median reset (s) |", "|---|---|---|---|---|---|---|---|---|"]
+    rows = ["| family | difficulty | tasks | resets without a task | median distance (m) | "
+            f"line over sand | over >= {min_sand:g} m of sand | over impassable ground | "
+            "median sand on the line (m) | median drift sand run (m) | median reset (s) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for family in TASK_FAMILIES:
         for difficulty in suite.difficulties:
             s = family_stats(family, difficulty, seeds, min_sand)
-            rows.append(f"| {family} | {difficulty} | {s['tasks']} | {s['distance_m']:.1f} | "
-                        f"{100 * s['over_sand']:.0f} % | {100 * s['over_min_sand']:.0f} % | "
-                        f"{100 * s['over_blocked']:.0f} % | {s['sand_m']:.1f} | "
-                        f"{s['reset_s']:.2f} |")
+            rows.append(f"| {family} | {difficulty} | {s['tasks']} | {s['failed']} | "
+                        f"{s['distance_m']:.1f} | {100 * s['over_sand']:.0f} % | "
+                        f"{100 * s['over_min_sand']:.0f} % | {100 * s['over_blocked']:.0f} % | "
+                        f"{s['sand_m']:.1f} | {s['trap_m']:.1f} | {s['reset_s']:.2f} |")
             print(rows[-1], flush=True)
     terrains = range(seeds[0], seeds[0] + args.terrains)
     feas = ["| family | difficulty | terrains | candidates | old check admits | new check, "
@@ -149,7 +158,8 @@ def main() -> None:
         "",
         f"`python scripts/task_stats.py --suite {args.suite} --split {args.split}{first} "
         f"--terrains {args.terrains}`: one reset per seed of the suite's {args.split} split "
-        f"({len(seeds)} seeds, a fresh 40 m terrain each), what the straight line from "
+        f"({len(seeds)} seeds, a fresh 40 m terrain each, up to {MAX_TERRAIN_DRAWS} when one "
+        "holds no task of the family), what the straight line from "
         "start to goal crosses on the ground-truth map (0.1 m), and the reset time "
         "(terrain generation, analysis, task drawing and, for `crossing` and `hazard`, the "
         "reference plans from the start and the 8 poses around it), one thread.",
