@@ -13,7 +13,7 @@ from marstta.core.validation import finite, integer_at_least, non_negative, posi
 from marstta.tta.classifier import CLASSIFIER_MODES
 
 from .perception import PERCEPTIONS
-from .tasks import TASK_FAMILIES
+from .tasks import HAZARD_MIN_TRAP_M, TASK_FAMILIES
 from .terrain import check_difficulty
 
 
@@ -68,12 +68,13 @@ class MarsTTAConfig:
     #: ``goal_distance_*`` apart), "crossing" (``crossing_distance_m`` apart, the straight
     #: segment over ``crossing_min_sand_m`` of sand or impassable ground) or "hazard" (as
     #: far apart, the start facing the goal, the segment over ``hazard_min_trap_m`` of
-    #: drift sand, which entraps the rover); for both, a reference plan with the
-    #: navigator's margins reaching the goal from the start and the poses around it
+    #: drift sand under all the wheels, which entraps the rover); for both, a reference
+    #: plan with the navigator's margins reaching the goal from the start and the poses
+    #: around it
     task_family: str = "any"
     crossing_distance_m: tuple[float, float] = (15.0, 30.0)
     crossing_min_sand_m: float = 2.0
-    hazard_min_trap_m: float = 2.0
+    hazard_min_trap_m: float = HAZARD_MIN_TRAP_M
     #: termination limits
     roll_limit_deg: float = 30.0
     pitch_limit_deg: float = 30.0

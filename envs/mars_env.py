@@ -214,10 +214,11 @@ class MarsTTAEnv(gym.Env, utils.EzPickle):
     with ``task_family="crossing"`` they are ``crossing_distance_m`` apart and the straight
     segment between them crosses ``crossing_min_sand_m`` of sand (else impassable
     ground); with ``"hazard"`` they are as far apart, the start faces the goal and the
-    segment runs over ``hazard_min_trap_m`` of drift sand on the centre line and both
-    wheel tracks; for both, hybrid A* planning as the navigator does (its steering
-    reserve, map-edge band and clearance, reverse legs allowed) reaches the goal on the
-    ground truth from every pose of :func:`~marstta.envs.tasks.perturbed_starts`
+    segment runs over ``hazard_min_trap_m`` of drift sand under the centre line and both
+    wheel tracks at once, not steeply downhill; for both, hybrid A* planning as the
+    navigator does (its steering reserve, map-edge band and clearance, reverse legs
+    allowed) reaches the goal on the ground truth from every pose of
+    :func:`~marstta.envs.tasks.perturbed_starts`
     (:mod:`marstta.envs.tasks`). A generated terrain that holds no task of the family is
     replaced by a new draw (at most ``MAX_TERRAIN_DRAWS`` terrains). ``env.task`` (a
     :class:`~marstta.envs.tasks.Task`) says what the episode's segment crosses.

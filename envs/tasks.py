@@ -10,11 +10,15 @@ heading is within 45 degrees of the goal's bearing. Three families (:data:`TASK_
 * ``crossing``: the straight segment from start to goal crosses at least
   ``min_sand_m`` of sand (or, when half the starts drawn offer no such goal,
   impassable ground);
-* ``hazard``: the start faces the goal, and the straight segment, on its centre line and
-  on both wheel tracks (``track_m`` apart), runs over at least ``min_trap_m`` of
-  entrapping sand (:data:`marstta.envs.soils.ENTRAPPING_SAND_KINDS`, drift sand: the
-  soil validation's flat strips of it entrap the rover within a metre) before it meets
-  any other impassable ground: a rover that drives the line is entrapped.
+* ``hazard``: the start faces the goal, and the straight segment runs over at least
+  ``min_trap_m`` (:data:`HAZARD_MIN_TRAP_M`) of entrapping sand under its centre line
+  and both wheel tracks (``track_m`` apart) at once
+  (:data:`marstta.envs.soils.ENTRAPPING_SAND_KINDS`, drift sand: the soil validation's
+  flat strips of it entrap the rover within a metre), before it meets any other
+  impassable ground and descending less than :data:`HAZARD_MAX_DOWNHILL_DEG`: a rover
+  that drives the line is entrapped (a soil rule, checked in the simulator by
+  ``tests/bench/test_suite_v2.py``; a simulated drive at every reset would cost seconds
+  per candidate).
 
 ``crossing`` and ``hazard`` tasks are kept only when a ``feasible(start, goal)`` check
 passes from every pose of :func:`perturbed_starts` (the env's check is a
@@ -34,7 +38,7 @@ from scipy import ndimage
 from scipy.ndimage import maximum_filter
 
 from marstta.core.classes import TerrainClass
-from marstta.core.grid import COST, GROUND, LABEL, GridMap
+from marstta.core.grid import COST, ELEVATION, GROUND, LABEL, GridMap
 from marstta.core.rover import RoverSpec
 from marstta.core.validation import non_negative, positive
 from marstta.planners import PlannerParams, plan
@@ -56,6 +60,15 @@ MAX_FEASIBILITY_CHECKS = 16
 #: settle before the first observation moves the rover (1.3 cm, 0.26 deg measured).
 START_JITTER_M = 0.02
 START_JITTER_DEG = 1.0
+
+#: ``hazard``: metres of the segment with all the rover's wheels on entrapping sand. The
+#: soil validation's rover stalls about 0.9 m into a flat strip of drift sand, when its
+#: rear wheels are in too (docs/benchmarks.md, section soil); 3 m leaves twice that.
+HAZARD_MIN_TRAP_M = 3.0
+#: ``hazard``: the steepest mean descent (deg) of that stretch. Drift sand's drawbar pull
+#: is below -0.11 of the load at every slip (the soil validation's table), so gravity
+#: pulls the rover through only down a grade of about 6.4 deg; half of it.
+HAZARD_MAX_DOWNHILL_DEG = 3.0
 
 #: Limits of the reference plan (expansions bound it, as the navigator's searches, so a
 #: task does not depend on the machine's speed; the time is only a guard against a hang,
@@ -109,13 +122,6 @@ class ReferencePlan:
                         params=self.params).ok
         except ValueError:  # start or goal on ground the analysis forbids
             return False
-
-
-def longest_run(mask: np.ndarray) -> np.ndarray:
-    """(K,) samples in the longest run of True along each row of ``mask`` (K, n)."""
-    idx = np.arange(mask.shape[1])
-    last_false = np.maximum.accumulate(np.where(mask, -1, idx), axis=1)
-    return (idx - last_false).max(axis=1, initial=0)
 
 
 @dataclass(frozen=True)
@@ -183,34 +189,46 @@ class TaskSampler:
         return (sand * ds[:, None]).sum(axis=1), (blocked * ds[:, None]).sum(axis=1)
 
     def trap_run(self, start_xy: np.ndarray, goals: np.ndarray, track_m: float) -> np.ndarray:
-        """Metres (K,) of the longest run of entrapping sand that the segments from
-        ``start_xy`` (2,) to each of ``goals`` (K, 2) cross before any impassable ground
-        that is not sand, the least over the centre line and the two lines ``track_m / 2``
-        to either side (the wheel tracks of a rover driving the segment); 0 without a
-        ground map."""
+        """Metres (K,) of the longest stretch of the segments from ``start_xy`` (2,) to each
+        of ``goals`` (K, 2) that a rover driving them meets with all its wheels on
+        entrapping sand: the centre line and the two lines ``track_m / 2`` to either side
+        (its wheel tracks) all on it, before any of them meets impassable ground that is
+        not sand; of such a stretch, the longest part from where the rover enters it whose
+        mean grade descends less than :data:`HAZARD_MAX_DOWNHILL_DEG` (the ground truth's
+        elevation; flat without one); 0 without a ground map."""
         goals = np.atleast_2d(goals)
         if self._traps is None:
             return np.zeros(len(goals))
         g, t = self.grid, self._traps
         d = goals - start_xy
         side = np.column_stack([-d[:, 1], d[:, 0]]) / np.hypot(*d.T)[:, None]  # (K, 2) left
-        runs = []
+        centre, ds = self._lines(start_xy, goals, t.resolution / 2)
+        trap, first = None, None
         for k in (0.0, -0.5, 0.5):
-            shift = k * track_m * side
-            pts, ds = self._lines(start_xy + shift, goals + shift, t.resolution / 2)
-            trap = t.sample(LABEL, pts, fill=0) > 0
+            pts = centre + (k * track_m * side)[:, None, :]
+            on = t.sample(LABEL, pts, fill=0) > 0
             other = g.sample(COST, pts, fill=1.0) >= 1.0
             if LABEL in g:
                 other &= g.sample(LABEL, pts, fill=0) != TerrainClass.SAND
-            first = np.where(other.any(axis=1), other.argmax(axis=1), other.shape[1])
-            before = trap & (np.arange(trap.shape[1])[None, :] < first[:, None])
-            runs.append(longest_run(before) * ds)
-        return np.min(runs, axis=0)
+            hit = np.where(other.any(axis=1), other.argmax(axis=1), other.shape[1])
+            if trap is None:
+                trap, first = on, hit
+            else:
+                trap, first = trap & on, np.minimum(first, hit)
+        idx = np.arange(trap.shape[1])
+        trap &= idx[None, :] < first[:, None]
+        last_off = np.maximum.accumulate(np.where(trap, -1, idx), axis=1)
+        run = idx - last_off  # samples of the stretch so far, at each sample (0 off it)
+        z = g.sample(ELEVATION, centre, fill=0.0) if ELEVATION in g else \
+            np.zeros(trap.shape)
+        entry = np.take_along_axis(z, np.clip(last_off + 1, 0, len(idx) - 1), axis=1)
+        steep = z - entry < -math.tan(math.radians(HAZARD_MAX_DOWNHILL_DEG)) * run * ds[:, None]
+        return np.where(steep, 0, run).max(axis=1) * ds
 
     def sample(self, rng: np.random.Generator, distance_m: tuple[float, float],
                edge_margin_m: float, family: str = "any", min_sand_m: float = 2.0,
                feasible: Callable[[np.ndarray, np.ndarray], bool] | None = None,
-               min_trap_m: float = 2.0, track_m: float = 1.0) -> Task:
+               min_trap_m: float = HAZARD_MIN_TRAP_M, track_m: float = 1.0) -> Task:
         """A :class:`Task` of ``family`` drawn with ``rng``: start and goal
         ``distance_m`` = (min, max) apart, at least ``edge_margin_m`` inside the map; for
         ``crossing``, a segment with ``min_sand_m`` of sand (else impassable ground); for

@@ -228,10 +228,12 @@ def test_a_start_that_needs_full_lock_is_refused_at_the_navigators_planning_radi
     assert not ReferencePlan(grid, rover, 0.5, 0.5)(start, goal)
 
 
-def drift_map(rock_x: float | None = None) -> tuple[TaskSampler, GridMap]:
+def drift_map(rock_x: float | None = None, grade_deg: float = 0.0
+              ) -> tuple[TaskSampler, GridMap]:
     """40 m of soil with a band of drift sand at x 18-21 m, y 10-34 m, loose sand below it
-    (and a rock column at ``rock_x``); the sampler with its ground map."""
-    from marstta.core.grid import GROUND
+    (and a rock column at ``rock_x``), its ground rising ``grade_deg`` along +x; the
+    sampler with its ground map."""
+    from marstta.core.grid import ELEVATION, GROUND
     from marstta.envs.soils import SAND_GROUND_ID
 
     cost = np.zeros((400, 400), np.float32)
@@ -244,7 +246,8 @@ def drift_map(rock_x: float | None = None) -> tuple[TaskSampler, GridMap]:
     if rock_x is not None:
         cost[:, int(rock_x / RES)] = 1.0
         labels[:, int(rock_x / RES)] = TerrainClass.ROCK
-    grid = GridMap.from_layers(RES, (0.0, 0.0), **{COST: cost, LABEL: labels})
+    z = np.tan(np.radians(grade_deg)) * (np.arange(400) + 0.5) * RES * np.ones((400, 1))
+    grid = GridMap.from_layers(RES, (0.0, 0.0), **{COST: cost, LABEL: labels, ELEVATION: z})
     grounds = GridMap.from_layers(RES, (0.0, 0.0), **{LABEL: labels, GROUND: ground})
     return TaskSampler(grid, 1.0, 0.6, grounds=grounds), grid
 
@@ -255,13 +258,18 @@ def test_trap_run_measures_entrapping_sand_before_other_obstacles_on_every_track
     goals = np.array([[30.0, 20.0], [30.0, 5.0]])
     run = sampler.trap_run(start, goals, track_m=1.0)
     assert abs(run[0] - 3.0) < 0.1  # straight across the 3 m band
-    assert abs(run[1] - np.hypot(3.0, 3.0 * 15 / 20)) < 0.1  # across it, obliquely
+    assert abs(run[1] - 3.0) < 0.1  # obliquely: 3.75 m per track, 3 m under them all
     assert sampler.trap_run(np.array([10.0, 5.0]), goals[1:], 1.0)[0] == 0.0  # loose sand
     # the centre line and the left track cross drift sand, the right track loose sand
     assert sampler.trap_run(np.array([10.0, 10.3]), np.array([[30.0, 10.3]]), 1.0)[0] == 0.0
     assert sampler.trap_run(np.array([10.0, 10.6]), np.array([[30.0, 10.6]]), 1.0)[0] > 2.9
     rocky, _ = drift_map(rock_x=15.0)
     assert rocky.trap_run(start, goals[:1], 1.0)[0] == 0.0  # a rock comes first
+    # down 2 deg it still entraps, down 5 deg gravity pulls the rover through
+    runs = {grade: drift_map(grade_deg=grade)[0].trap_run(start, goals[:1], 1.0)[0]
+            for grade in (-2.0, -5.0, 5.0)}
+    assert abs(runs[-2.0] - 3.0) < 0.1 and abs(runs[5.0] - 3.0) < 0.1
+    assert runs[-5.0] < 0.5  # a cell's width: the elevation is the 0.1 m cell's
     assert TaskSampler(sand_band_map(), 1.0, 0.6).trap_run(start, goals, 1.0).max() == 0.0
 
 
@@ -272,7 +280,7 @@ def test_hazard_tasks_face_the_goal_across_drift_sand():
         task = sampler.sample(rng, (15.0, 30.0), 2.0, "hazard", feasible=None)
         bearing = np.arctan2(*(task.goal - task.start[:2])[::-1])
         assert task.family == "hazard" and abs(task.start[2] - bearing) < 1e-12
-        assert task.trap_m >= 2.0
+        assert task.trap_m >= 3.0
         assert np.hypot(*(task.goal - task.start[:2])) >= 15.0
     with pytest.raises(ValueError, match="ground map"):
         TaskSampler(sand_band_map(), 1.0, 0.6).sample(rng, (15.0, 30.0), 2.0, "hazard")
