@@ -222,8 +222,11 @@ class FrozenSuite:
             raise ValueError(f"suite file {path} lacks {sorted(keys - set(doc))} or a task list")
         tasks = tuple(SuiteTask.from_dict(t, f"suite file {path}, task {i}")
                       for i, t in enumerate(doc["tasks"]))
-        suite = cls(str(doc["name"]), int(doc["version"]), tuple(doc["families"]),
-                    tuple(doc["difficulties"]), tasks)
+        try:
+            suite = cls(str(doc["name"]), int(doc["version"]), tuple(map(str, doc["families"])),
+                        tuple(map(str, doc["difficulties"])), tasks)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"suite file {path}: bad header: {exc}") from None
         stray = sorted({(t.family, t.difficulty) for t in tasks}
                        - {(f, d) for f in suite.families for d in suite.difficulties})
         if stray:

@@ -132,6 +132,7 @@ def test_a_terrain_digest_mismatch_is_refused_at_run_time(tmp_path):
     (lambda d: d.update(format="other"), "not a MarsTTA suite"),
     (lambda d: d.update(format_version=9), "format version"),
     (lambda d: d.pop("tasks"), "lacks"),
+    (lambda d: d.update(version="two"), "bad header"),
     (lambda d: d["tasks"][0].update(split="val"), "split must be"),
     (lambda d: d["tasks"][0].pop("goal"), "must hold exactly"),
     (lambda d: d["tasks"][0].update(start=[1.0, "x", 0.0]), "task 0"),
