@@ -7,15 +7,15 @@ import math
 from pathlib import Path
 from typing import Any
 
-from .stats import MEANS, OUTCOMES, aggregate, family_of
+from .stats import CROSS_TRACK_FIELDS, MEANS, OUTCOMES, aggregate, family_of
 
 #: Episode fields written to the CSV, in order (lists and dicts are left out).
 CSV_FIELDS = ("key", "agent", "seed", "difficulty", "family", "perception", "status", "outcome",
               "success", "collisions", "rolled_over", "entrapped", "time_to_goal_s",
               "sim_time_s", "path_length_m", "reference_length_m", "straight_line_m",
               "final_distance_m", "mean_slip", "mean_sinkage_m", "max_sinkage_m",
-              "curvature_tracking", "planning_time_s", "replans", "steps", "wall_time_s",
-              "error", "version", "commit", "changes", "config_hash")
+              "curvature_tracking", *CROSS_TRACK_FIELDS, "planning_time_s", "replans", "steps",
+              "wall_time_s", "error", "version", "commit", "changes", "config_hash")
 
 
 def write_csv(records: list[dict[str, Any]], path: Path) -> Path:
@@ -33,7 +33,9 @@ def write_csv(records: list[dict[str, Any]], path: Path) -> Path:
     return path
 
 
-def _fmt(mean: float, low: float, high: float, digits: int = 2) -> str:
+def interval_text(mean: float, low: float, high: float, digits: int = 2) -> str:
+    """A table cell: "mean [low, high]", the mean alone without an interval, "n/a"
+    without a mean."""
     if not math.isfinite(mean):
         return "n/a"
     if not math.isfinite(low) or low == high:
@@ -53,10 +55,10 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     for r in rows:
         other = sum(r[f"n_{o}"] for o in OUTCOMES if o not in shown)
         cells = [r["agent"]] + ([r["family"]] if family else []) + [str(r["episodes"]),
-                 _fmt(r["success_rate"], r["success_low"], r["success_high"]),
+                 interval_text(r["success_rate"], r["success_low"], r["success_high"]),
                  f"{r['spl']:.2f}", str(r["n_entrapped"]), str(r["n_rolled_over"]),
                  str(r["n_no_path"]), str(r["n_timeout"]), str(other)]
-        cells += [_fmt(r[k], r[f"{k}_low"], r[f"{k}_high"]) for k, _ in MEANS]
+        cells += [interval_text(r[k], r[f"{k}_low"], r[f"{k}_high"]) for k, _ in MEANS]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from .report import code_line
 from .stats import (
+    CROSS_TRACK_FIELDS,
     PLAN_RESULTS,
     aggregate,
     family_of,
@@ -19,19 +20,32 @@ from .stats import (
 )
 
 GEOMETRY_ONLY = ("hybrid_geom", "astar_geom")
-#: The benchmark's targets: (what, agent or agents, perception, measure, comparison, bound).
+#: The benchmark's targets (issue 28): (what, agent or agents, perception, task family or
+#: None for all, measure, comparison, bound).
 TARGETS = (
-    ("hybrid_gep success, Navcam + learned classifier", ("hybrid_gep",), "navcam",
+    ("hybrid_gep success, Navcam + learned classifier", ("hybrid_gep",), "navcam", None,
      "success", ">=", 0.90),
-    ("hybrid_gep entrapments, Navcam + learned classifier", ("hybrid_gep",), "navcam",
-     "entrapped", "<=", 0.0),
-    ("hybrid_gep SPL, Navcam + learned classifier", ("hybrid_gep",), "navcam", "spl", ">=",
-     0.70),
-    ("straight-to-goal success (the tasks need a planner)", ("straight",), "navcam",
+    ("hybrid_gep success, ground truth", ("hybrid_gep",), "truth", None, "success", ">=",
+     0.95),
+    ("hybrid_gep entrapped or rolled over, Navcam", ("hybrid_gep",), "navcam", None,
+     "entrapped_or_rolled_over", "<=", 0.0),
+    ("hybrid_gep entrapped or rolled over, ground truth", ("hybrid_gep",), "truth", None,
+     "entrapped_or_rolled_over", "<=", 0.0),
+    ("hybrid_gep no path, Navcam", ("hybrid_gep",), "navcam", None, "no_path", "<=", 0.05),
+    ("hybrid_gep no path, ground truth", ("hybrid_gep",), "truth", None, "no_path", "<=",
+     0.05),
+    ("hybrid_gep SPL, Navcam + learned classifier", ("hybrid_gep",), "navcam", None, "spl",
+     ">=", 0.60),
+    ("hybrid_gep cross-track p90 (m; median of the episodes' p90), Navcam",
+     ("hybrid_gep",), "navcam", None, "cross_track_p90_m", "<=", 0.25),
+    ("hybrid_gep cross-track p90 (m; median of the episodes' p90), ground truth",
+     ("hybrid_gep",), "truth", None, "cross_track_p90_m", "<=", 0.25),
+    ("straight-to-goal success (the tasks need a planner)", ("straight",), "truth", None,
      "success", "<=", 0.50),
+    ("straight-to-goal success on `hazard` (near 0)", ("straight",), "truth", "hazard",
+     "success", "<=", 0.05),
     ("geometry-only planners entrapped (the tasks need the classes)", GEOMETRY_ONLY,
-     "navcam", "entrapped", ">=", 0.25),
-    ("hybrid_gep success, ground truth", ("hybrid_gep",), "truth", "success", ">=", 0.95),
+     "truth", None, "entrapped", ">=", 0.25),
 )
 #: A Navcam episode of a task this long (start to goal, m) should take at most this wall
 #: time (s) on one core.
@@ -116,11 +130,21 @@ def headline(records: list[dict], label: str) -> str:
 
 
 def measure(records: list[dict], measure_name: str) -> tuple[float, str]:
-    """(value, how it was counted) of a target's measure."""
+    """(value, how it was counted) of a target's measure: a share of outcomes
+    (``entrapped_or_rolled_over`` adds two), ``spl``, or the median over the episodes
+    of a per-episode number (``cross_track_p90_m``)."""
     if not records:
         return float("nan"), "not run"
     if measure_name == "spl":
         return spl(records), f"{len(records)} episodes"
+    if measure_name in CROSS_TRACK_FIELDS:
+        known = [r[measure_name] for r in records if r.get(measure_name) is not None]
+        if not known:
+            return float("nan"), "not recorded"
+        return float(np.median(known)), f"{len(known)} episodes"
+    if measure_name == "entrapped_or_rolled_over":
+        k = sum(share(records, o)[0] for o in ("entrapped", "rolled_over"))
+        return k / len(records), f"{k} of {len(records)}"
     k, n = share(records, measure_name)
     return k / n, f"{k} of {n}"
 
@@ -129,8 +153,9 @@ def targets_table(navcam: list[dict], truth: list[dict]) -> str:
     """Each target with what was measured and whether it is met."""
     runs = {"navcam": navcam, "truth": truth}
     lines = ["| target | bound | measured | met |", "|---|---|---|---|"]
-    for what, agents, run, name, op, bound in TARGETS:
-        value, counted = measure(of(runs[run], *agents), name)
+    for what, agents, run, family, name, op, bound in TARGETS:
+        records = [r for r in of(runs[run], *agents) if family in (None, family_of(r))]
+        value, counted = measure(records, name)
         met = "n/a" if not np.isfinite(value) else (
             "yes" if (value >= bound if op == ">=" else value <= bound) else "no")
         shown = f"{value:.2f} ({counted})" if np.isfinite(value) else counted
@@ -195,18 +220,26 @@ def failure_table(records: list[dict], agents: tuple[str, ...] = ("hybrid_gep", 
 
 
 def replan_table(records: list[dict]) -> str:
-    """Why the navigators planned, which mode answered, what recovery did."""
+    """Why the navigators planned, which mode answered, what recovery did, how closely
+    the rover followed."""
     lines = ["| agent | episodes | plans per episode | reasons (share of plans) | answered by "
-             "(share of adopted plans) | kept | failed | back-outs | cusps per adopted plan |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "(share of adopted plans) | kept | failed | occupied starts | back-outs "
+             "(by behaviour) | cusps per adopted plan | cross-track p90, median / worst "
+             "episode (m) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for row in replan_summary(records):
         n_plans = sum(row["reasons"].values()) or 1
         n_new = sum(row["modes"].values()) or 1
         reasons = ", ".join(f"{k} {100 * v / n_plans:.0f} %" for k, v in row["reasons"].items())
         modes = ", ".join(f"{k} {100 * v / n_new:.0f} %" for k, v in row["modes"].items())
+        recoveries = ", ".join(f"{k} {v}" for k, v in row["recoveries"].items())
+        xt = row["cross_track_p90_m"]
+        tracking = "n/a" if xt is None else f"{xt[0]:.2f} / {xt[1]:.2f}"
         lines.append(f"| {row['agent']} | {row['episodes']} | {row['plans_per_episode']:.1f} "
                      f"| {reasons} | {modes} | {row['kept']} | {row['failed']} | "
-                     f"{row['backouts']} | {row['mean_cusps']:.1f} |")
+                     f"{row['start_occupied']} | {row['backouts']}"
+                     f"{f' ({recoveries})' if recoveries else ''} | {row['mean_cusps']:.1f} "
+                     f"| {tracking} |")
     return "\n".join(lines)
 
 
