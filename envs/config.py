@@ -13,7 +13,7 @@ from marstta.core.validation import finite, integer_at_least, non_negative, posi
 from marstta.tta.classifier import CLASSIFIER_MODES
 
 from .perception import PERCEPTIONS
-from .tasks import TASK_FAMILIES
+from .tasks import HAZARD_MIN_TRAP_M, TASK_FAMILIES
 from .terrain import check_difficulty
 
 
@@ -65,12 +65,16 @@ class MarsTTAConfig:
     #: start and goal are joined by ground this clear of impassable cells (half a width+)
     corridor_clearance_m: float = 0.6
     #: task family (marstta.envs.tasks.TASK_FAMILIES): "any" (start and goal
-    #: ``goal_distance_*`` apart) or "crossing" (``crossing_distance_m`` apart, the straight
-    #: segment over ``crossing_min_sand_m`` of sand or impassable ground, a reference plan
-    #: of the rover, reverse legs allowed, reaching the goal)
+    #: ``goal_distance_*`` apart), "crossing" (``crossing_distance_m`` apart, the straight
+    #: segment over ``crossing_min_sand_m`` of sand or impassable ground) or "hazard" (as
+    #: far apart, the start facing the goal, the segment over ``hazard_min_trap_m`` of
+    #: drift sand under all the wheels, which entraps the rover); for both, a reference
+    #: plan with the navigator's margins reaching the goal from the start and the poses
+    #: around it
     task_family: str = "any"
     crossing_distance_m: tuple[float, float] = (15.0, 30.0)
     crossing_min_sand_m: float = 2.0
+    hazard_min_trap_m: float = HAZARD_MIN_TRAP_M
     #: termination limits
     roll_limit_deg: float = 30.0
     pitch_limit_deg: float = 30.0
@@ -174,6 +178,7 @@ class MarsTTAConfig:
                              f"got {pair!r}")
         object.__setattr__(self, "crossing_distance_m", (float(pair[0]), float(pair[1])))
         positive("crossing_min_sand_m", self.crossing_min_sand_m)
+        positive("hazard_min_trap_m", self.hazard_min_trap_m)
         if self.control_dt_s < self.timestep_s:
             raise ValueError("control_dt_s must be at least one timestep_s")
         if self.perception not in PERCEPTIONS:

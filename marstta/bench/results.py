@@ -12,6 +12,7 @@ from .stats import (
     CROSS_TRACK_FIELDS,
     PLAN_RESULTS,
     aggregate,
+    family_of,
     outcome_of,
     replan_summary,
     spl,
@@ -89,14 +90,21 @@ def scope(records: list[dict]) -> str:
 
 
 def per_difficulty(records: list[dict]) -> str:
-    """Success and entrapments per agent and difficulty."""
-    difficulties = sorted({r["spec"]["difficulty"] for r in records})
+    """Success and entrapments per agent and difficulty (per task family and difficulty
+    when the records hold several families)."""
+    families = sorted({family_of(r) for r in records})
+
+    def column(r: dict) -> str:
+        d = r["spec"]["difficulty"]
+        return f"{family_of(r)} {d}" if len(families) > 1 else d
+
+    difficulties = sorted({column(r) for r in records})
     head = "| agent | " + " | ".join(f"{d}: success | {d}: entrapped" for d in difficulties)
     lines = [head + " |", "|---|" + "---|---|" * len(difficulties)]
     for row in aggregate(records):
         cells = []
         for d in difficulties:
-            mine = [r for r in of(records, row["agent"]) if r["spec"]["difficulty"] == d]
+            mine = [r for r in of(records, row["agent"]) if column(r) == d]
             k, n = share(mine, "success")
             e, _ = share(mine, "entrapped")
             cells += [f"{k}/{n}", str(e)]
@@ -119,11 +127,6 @@ def headline(records: list[dict], label: str) -> str:
                      f"{rate_text(geom, 'entrapped')}, `hybrid_gep` in "
                      f"{rate_text(gep, 'entrapped')}.")
     return sentence
-
-
-def family_of(record: dict) -> str | None:
-    """The task family of an episode record (its env's ``task_family``)."""
-    return record.get("env_config", {}).get("task_family")
 
 
 def measure(records: list[dict], measure_name: str) -> tuple[float, str]:
