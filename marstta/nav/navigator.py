@@ -331,8 +331,10 @@ class Navigator:
     def _score(self, poses: np.ndarray, cost: np.ndarray) -> float:
         """The planner's objective of a path on ``cost`` without the steering terms:
         length plus ``cost_weight`` times the integrated cost, reverse legs times
-        ``reverse_weight``, plus ``gear_change_weight`` per cusp."""
+        ``reverse_weight``, plus ``gear_change_weight`` per cusp (0 for a single pose)."""
         pp, grid = self._planner_params, self.costs.grid
+        if len(poses) < 2:
+            return 0.0
         legs = split_at_cusps(poses)
         total = 0.0
         for leg, direction in legs:
@@ -453,9 +455,10 @@ class Navigator:
         self._policy.planned(pose[:2], self.costs.version)
         if len(poses) >= 2:
             self._wait.succeeded()
-            if (self._follower is not None and self._mode == "follow"
-                    and self._policy.keeps(reason, score, self._score(
-                        self._follower.pursuit.remaining_poses(), cost))):
+            ahead = (None if self._follower is None or self._mode != "follow"
+                     else self._follower.pursuit.remaining_poses())
+            if (ahead is not None and len(ahead) >= 2
+                    and self._policy.keeps(reason, score, self._score(ahead, cost))):
                 event.result = "kept"
                 self._policy.scored(self._follower.pursuit)
                 return

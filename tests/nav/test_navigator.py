@@ -521,3 +521,17 @@ def test_plans_widen_by_the_understeer_the_follower_measured():
     nav._estimator.curvature_ratio = 0.8
     nav._replan(obs_at(start), "start")
     assert curvature(nav.path) == pytest.approx(0.8 * (1 - reserve) / r_mr, rel=0.01)
+
+
+def test_a_periodic_replan_at_the_end_of_the_path_adopts_the_new_plan():
+    """With one pose of the path left ahead there is nothing to keep: the new plan is
+    adopted (scoring the single pose crashed in split_at_cusps)."""
+    env = fake_env(np.zeros((200, 300)), (27.0, 5.0))
+    nav = Navigator()
+    nav.reset(env, obs_at((3.0, 5.0, 0.0)), {})
+    pursuit = nav._follower.pursuit
+    pursuit._leg = len(pursuit.legs) - 1
+    pursuit.leg.index = len(pursuit.leg.xy) - 1
+    assert len(pursuit.remaining_poses()) == 1
+    nav._replan(obs_at((5.0, 5.0, 0.0)), "distance")
+    assert nav.events[-1].reason == "distance" and nav.events[-1].result == "new"
