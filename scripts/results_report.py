@@ -14,6 +14,9 @@ other code are refused):
         --agents hybrid_gep,hybrid_gep_fwd,astar_gep,hybrid_geom,straight
     marstta bench --suite v2 --split test --suite-seeds 10 --workers 2 \\
         --out results/v2_rl --agents ppo,ppo_bc,straight,hybrid_gep
+    for d in sand_field medium; do
+        marstta bench --tasks crossing --seeds 60000:60010 --difficulty $d --workers 2 \\
+            --out results/fresh_$d --agents hybrid_gep,straight; done
     python scripts/results_report.py
 
 The RL agents (the shipped policy and its warm start) are scored in their own runs, so that
@@ -156,6 +159,9 @@ def main() -> None:
     ap.add_argument("--rl", type=Path, default=ROOT / "results" / "v2_rl",
                     help="the RL baseline's run (ppo, ppo_bc, straight, hybrid_gep)")
     ap.add_argument("--rl-navcam", type=Path, default=ROOT / "results" / "v2_rl_navcam")
+    ap.add_argument("--fresh", type=Path, nargs="*",
+                    default=[ROOT / "results" / f"fresh_{d}" for d in ("sand_field", "medium")],
+                    help="runs on fresh seeds, drawn by the env (never tuned on)")
     ap.add_argument("--table4-tasks", type=int, default=10,
                     help="tasks of the closed-loop Table 4 analog")
     args = ap.parse_args()
@@ -163,6 +169,7 @@ def main() -> None:
     navcam, truth = (without_rl(load_results(p)) for p in (args.navcam, args.truth))
     rl = load_results(args.rl) if args.rl.is_dir() else []
     rl_navcam = load_results(args.rl_navcam) if args.rl_navcam.is_dir() else []
+    fresh = [r for p in args.fresh if p.is_dir() for r in load_results(p)]
     if not truth:
         raise SystemExit(f"no records in {args.truth}: run the commands of this script first")
     text = [
@@ -198,6 +205,11 @@ def main() -> None:
                  headline(truth, "On the ground-truth map"),
                  markdown_table(aggregate(truth)), per_difficulty(truth),
                  *copy_plots(args.truth, "truth")),
+        *section("On fresh seeds (never tuned on)",
+                 "`crossing` tasks the env draws from seeds no suite holds, ground truth:"
+                 if fresh else "Not run: no records in the fresh-seed folders.",
+                 scope(fresh) if fresh else "", markdown_table(aggregate(fresh)) if fresh
+                 else "", per_difficulty(fresh) if fresh else ""),
         *section("What the Navcam chain costs (same tasks)",
                  perception_cost(navcam, truth) if navcam else NAVCAM_NOT_RUN),
         *section("Why the TTA-GEP planners failed, episode by episode",

@@ -78,14 +78,17 @@ def rate_text(records: list[dict], outcome: str) -> str:
 
 def scope(records: list[dict]) -> str:
     """Which suite, difficulties and seeds ``records`` cover, and the code behind them."""
-    suites = sorted({r["spec"].get("suite") or "no suite" for r in records})
+    suites = sorted({r["spec"].get("suite") or "" for r in records})
+    named = ", ".join(s for s in suites if s)
+    where = (f"Suite {named}" if named else "No suite") + (
+        " and tasks of no suite" if named and "" in suites else "")
     parts = []
     for difficulty in sorted({r["spec"]["difficulty"] for r in records}):
         seeds = sorted({r["spec"]["seed"] for r in records
                         if r["spec"]["difficulty"] == difficulty})
         parts.append(f"`{difficulty}` seeds {seeds[0]}-{seeds[-1]} ({len(seeds)})")
     agents = sorted({r["spec"]["agent"] for r in records})
-    return (f"Suite {', '.join(suites)}: {'; '.join(parts)}; {len(records)} episodes of "
+    return (f"{where}: {'; '.join(parts)}; {len(records)} episodes of "
             f"{len(agents)} agents. {code_line(records)}")
 
 

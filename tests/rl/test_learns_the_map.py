@@ -17,14 +17,15 @@ most ``MAX_CONTROL``.
 Measured with ``MARSTTA_FAMILY=20`` (training seeds 0-19, one torch thread, AMD EPYC, at
 732cc3f, the navigator before its follower and margins of issue 28; seeds 0 and 1 the
 same at 5353692): 20/20 members pass. With the navigator of issue 28 as the teacher
-(``TEACHER_OPTIONS``), seed 0: 23/24 (2026-12-22; the wider family not re-measured). At
-732cc3f, trained, passes clear in /24 by seed 0-19: 22 24 24 20 23 23 24 23 24 18 21 23
-21 23 21 20 24 22 23 23 (min 18, median 23); untrained 0/24 in every member; straight
-0/24. The teacher itself passes clear in 24/24, with little room: its wheel centres pass
-0.07-0.46 m from the sand's edge (median 0.24 m). A failed episode is mostly a clone
-that lags the teacher and meets the band's near edge 0.2-0.5 m short of the offset it
-needs (most at starts that head toward the sand), now and then one that turns back early
-over the far corner; with fewer demonstrations, some take the wrong side.
+(``TEACHER_OPTIONS``), ``MARSTTA_FAMILY=4`` on 2026-12-22: 4/4 members pass, seeds 0-3
+passing clear in 23, 23, 24, 21 of 24 (the 20-seed family not re-measured). At 732cc3f,
+trained, passes clear in /24 by seed 0-19: 22 24 24 20 23 23 24 23 24 18 21 23 21 23 21
+20 24 22 23 23 (min 18, median 23); untrained 0/24 in every member; straight 0/24. The
+teacher itself passes clear in 24/24, with little room: its wheel centres pass 0.07-0.46
+m from the sand's edge (median 0.24 m). A failed episode is mostly a clone that lags the
+teacher and meets the band's near edge 0.2-0.5 m short of the offset it needs (most at
+starts that head toward the sand), now and then one that turns back early over the far
+corner; with fewer demonstrations, some take the wrong side.
 
 What it replaced: the fork with one fixed start, whose 24 held-out episodes were two
 trajectories (every episode of a side the same), so that the count was 0, 6, 18 or 24 and
