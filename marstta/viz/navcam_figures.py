@@ -36,17 +36,15 @@ TEXEL_M = 0.01
 CROP_MARGIN_M = 0.5
 
 
-def panorama(x: float, y: float, n: int = 8) -> list[tuple[float, float, float]]:
-    """``n`` poses (x, y, yaw) turning on the spot through a full circle."""
-    return [(x, y, 2.0 * math.pi * k / n) for k in range(n)]
-
-
 def build_navcam_map(terrain: Terrain, poses: list[tuple[float, float, float]],
                      params: NavcamMapperParams | None = None,
                      rng: np.random.Generator | None = None,
-                     labeller: TerrainClassifier | None = None) -> NavcamMapper:
-    """A mapper that has fused one frame at each pose (x, y, yaw) on ``terrain``, its
-    points labelled by ``labeller`` (None: by ``params.oracle_labels``).
+                     labeller: TerrainClassifier | None = None,
+                     survey: bool = False) -> NavcamMapper:
+    """A mapper that has fused one frame at each pose (x, y, yaw) on ``terrain``, or with
+    ``survey`` the mast's survey (:meth:`NavcamMapper.survey`, as the env takes it at
+    reset) at each pose, its points labelled by ``labeller`` (None: by
+    ``params.oracle_labels``).
 
     The caller closes the returned mapper; its ``last_frame`` and ``last_cloud`` are
     those of the last pose.
@@ -62,7 +60,10 @@ def build_navcam_map(terrain: Terrain, poses: list[tuple[float, float, float]],
         ground = float(scene.physics_terrain.height_at(np.array([x, y])))
         set_rover_pose(scene.model, data, np.array([x, y, ground + RoverSpec().ride_height_m]),
                        yaw)
-        mapper.update(labeller)
+        if survey:
+            mapper.survey(labeller)
+        else:
+            mapper.update(labeller)
     return mapper
 
 
@@ -196,16 +197,18 @@ def write_navcam_figures(out_dir: str | Path, terrain: Terrain,
                          poses: list[tuple[float, float, float]] | None = None,
                          size: int = 1024, prefix: str = "navcam_",
                          labeller: TerrainClassifier | None = None) -> list[Path]:
-    """Map ``terrain`` from the Navcam at ``poses`` (default: a panorama at the centre)
-    with ``size`` x ``size`` images, labelled by ``labeller`` (the terrain classifier;
-    None: the ground truth of every pixel); write the three pictures."""
+    """Map ``terrain`` from the Navcam at ``poses`` (default: the mast's survey at the
+    centre, as the env takes it at reset) with ``size`` x ``size`` images, labelled by
+    ``labeller`` (the terrain classifier; None: the ground truth of every pixel); write
+    the three pictures."""
     out = Path(out_dir)
-    if poses is None:
+    survey = poses is None
+    if survey:
         x0, y0 = terrain.origin
-        poses = panorama(x0 + terrain.size_m[0] / 2.0, y0 + terrain.size_m[1] / 2.0)
+        poses = [(x0 + terrain.size_m[0] / 2.0, y0 + terrain.size_m[1] / 2.0, 0.0)]
     params = NavcamMapperParams(navcam=NavcamParams(size, size),
                                 oracle_labels="pixels" if labeller is None else None)
-    mapper = build_navcam_map(terrain, poses, params, labeller=labeller)
+    mapper = build_navcam_map(terrain, poses, params, labeller=labeller, survey=survey)
     source = "ground-truth labels" if labeller is None else "learned classifier's labels"
     try:
         return [save_stereo_figure(mapper, out / f"{prefix}stereo.png"),

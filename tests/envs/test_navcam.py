@@ -27,7 +27,7 @@ from marstta.envs.rover import ROVER_XML
 from marstta.envs.terrain import Terrain
 from marstta.tta.camera import StereoRig
 from marstta.tta.stereo import PoseNoise, StereoParams, to_world
-from marstta.viz.navcam_figures import build_navcam_map, panorama, write_navcam_figures
+from marstta.viz.navcam_figures import build_navcam_map, write_navcam_figures
 
 FULL_RES = StereoParams(downsample=1, num_disparities=64)
 
@@ -335,6 +335,11 @@ def test_a_mast_survey_maps_the_ground_all_round(strip_scene):
     np.testing.assert_allclose(back[:2, 2], -ahead[:2, 2], atol=1e-12)
     with pytest.raises(ValueError, match="panorama_frames"):
         NavcamMapperParams(panorama_frames=0)
+
+
+def panorama(x: float, y: float, n: int) -> list[tuple[float, float, float]]:
+    """``n`` rover poses (x, y, yaw) turning on the spot through a full circle."""
+    return [(x, y, 2.0 * math.pi * k / n) for k in range(n)]
 
 
 def worst_sector(grid, x0: float, y0: float, r0: float = 2.5, r1: float = 5.0) -> float:
