@@ -345,7 +345,7 @@ class Navigator:
 
     def _current_score(self, poses: np.ndarray) -> float:
         """:meth:`_score` on the current map at zero attitude."""
-        return self._score(poses, self.costs.cost_map(0.0, 0.0))
+        return self._score(poses, self.costs.level_cost())
 
     def _blocked(self, poses: np.ndarray) -> bool:
         """True when ``poses`` (N, 3) cross a cell the current map forbids."""

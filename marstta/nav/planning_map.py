@@ -44,6 +44,8 @@ class PlanningMap:
         self._static_version = -1
         self._features_version = -1
         self._clearance_version = -1
+        self._level_version = -1
+        self._occupancy_version = -1
 
     @property
     def grid(self):
@@ -92,17 +94,29 @@ class PlanningMap:
         """TTA-GEP cost (rows, cols) of the planning grid, inflated: the eq 11 attitude
         limit of (``roll``, ``pitch``) rad within ``attitude_radius_m`` of the rover at
         ``xy`` (m; None: everywhere), zero attitude beyond; impassable within the env's
-        ``map_margin_m`` of the edge; raised near impassable cells (``margins``)."""
+        ``map_margin_m`` of the edge; raised near impassable cells (``margins``). A new
+        array the caller may write."""
+        if roll == 0.0 and pitch == 0.0:
+            return self.level_cost().copy()
         p = self.params
+        tilted = gep_cost(self._features(), self._labels(), p.tta,
+                          attitude=(math.degrees(pitch), math.degrees(roll)))
+        if xy is None:
+            return self._with_margins(tilted)
         cost = self.zero_attitude_cost().copy()
-        if roll != 0.0 or pitch != 0.0:
-            tilted = gep_cost(self._features(), self._labels(), p.tta,
-                              attitude=(math.degrees(pitch), math.degrees(roll)))
-            if xy is None:
-                cost = tilted
-            else:
-                near = self.disk(xy, p.attitude_radius_m)
-                cost[near] = tilted[near]
+        near = self.disk(xy, p.attitude_radius_m)
+        cost[near] = tilted[near]
+        return self._with_margins(cost)
+
+    def level_cost(self) -> np.ndarray:
+        """:meth:`cost_map` at zero attitude, cached per map version (read only)."""
+        if self._level_version != self.map.version:
+            self._level_cost = self._with_margins(self.zero_attitude_cost())
+            self._level_version = self.map.version
+        return self._level_cost
+
+    def _with_margins(self, cost: np.ndarray) -> np.ndarray:
+        """``cost`` with the map-edge band, the inflation and the clearance band."""
         # the episode ends left_map when the rover's centre is within map_margin_m
         cost = edge_band(cost, self.grid.resolution, self.map_margin_m, self.rover)
         r = int(round(self.inflation_m / self.grid.resolution))
@@ -110,7 +124,7 @@ class PlanningMap:
             yy, xx = np.ogrid[-r:r + 1, -r:r + 1]
             grown = binary_dilation(cost >= 1.0, structure=xx * xx + yy * yy <= r * r)
             cost[grown] = 1.0
-        return clearance_cost(cost, self.grid.resolution, self.rover, p.margins)
+        return clearance_cost(cost, self.grid.resolution, self.rover, self.params.margins)
 
     def disk(self, xy: np.ndarray, radius_m: float) -> np.ndarray:
         """Boolean mask (rows, cols) of the cells within ``radius_m`` of ``xy``."""
@@ -182,11 +196,15 @@ class PlanningMap:
     def footprint_occupied(self, pose: np.ndarray, params: PlannerParams) -> bool:
         """True when the planner's own footprint check (``params``: its rover and margins)
         fails at ``pose`` (x, y, yaw) on impassable ground (zero attitude) or the map
-        edge band: a plan from there would fail at once."""
-        cost = edge_band(self.zero_attitude_cost(), self.grid.resolution, self.map_margin_m,
-                         self.rover)
-        cm = get_cost_map(cost, self.grid.resolution, tuple(self.grid.origin))
-        return start_collides(cm, tuple(pose[:3]), params)
+        edge band: a plan from there would fail at once. The map is built once per map
+        version (a retrace asks it of every pose of the track)."""
+        if self._occupancy_version != self.map.version:
+            cost = edge_band(self.zero_attitude_cost(), self.grid.resolution,
+                             self.map_margin_m, self.rover)
+            self._occupancy = get_cost_map(cost, self.grid.resolution,
+                                           tuple(self.grid.origin))
+            self._occupancy_version = self.map.version
+        return start_collides(self._occupancy, tuple(pose[:3]), params)
 
     def side_clearance_m(self, xy: np.ndarray) -> float:
         """Distance (m) from the side of the rover centred at ``xy`` (2,) to the nearest

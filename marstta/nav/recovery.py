@@ -54,10 +54,14 @@ class ForwardTrack:
             self._poses.pop()
 
 
+def driven_m(poses: np.ndarray) -> np.ndarray:
+    """(N,) the distance (m) along ``poses`` (N, 3) from the first to each."""
+    return np.r_[0.0, np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))]
+
+
 def thin(poses: np.ndarray, spacing_m: float = BACKOUT_SPACING_M) -> np.ndarray:
     """``poses`` (N, 3) with one pose per ``spacing_m`` of travel (the first kept)."""
-    driven = np.r_[0.0, np.cumsum(np.hypot(*np.diff(poses[:, :2], axis=0).T))]
-    bins = np.floor(driven / spacing_m)
+    bins = np.floor(driven_m(poses) / spacing_m)
     return poses[np.r_[True, np.diff(bins) > 0]]
 
 
@@ -84,7 +88,7 @@ class Retrace:
         """A path (N, 3) from ``here`` back ``backout_m`` along the track, or straight
         back when the track is shorter than half of it; None when neither can be driven."""
         track = self._with_here(here)
-        driven = self._driven(track)
+        driven = driven_m(track)
         if driven[-1] >= self.backout_m / 2:
             n = int(np.searchsorted(driven, self.backout_m)) + 1
             return self._take(track, n)
@@ -99,7 +103,7 @@ class Retrace:
         goes on (the reverse drive's tracking error must not leave the footprint on the
         edge); None when there is none."""
         track = self._with_here(here)
-        driven = self._driven(track)
+        driven = driven_m(track)
         for i in range(1, len(track)):
             if driven[i] > self.max_m:
                 break
@@ -110,10 +114,6 @@ class Retrace:
 
     def _with_here(self, here: np.ndarray) -> np.ndarray:
         return np.vstack([np.asarray(here, dtype=np.float64)[None], self.track.newest_first()])
-
-    @staticmethod
-    def _driven(track: np.ndarray) -> np.ndarray:
-        return np.r_[0.0, np.cumsum(np.hypot(*np.diff(track[:, :2], axis=0).T))]
 
     def _take(self, track: np.ndarray, n: int) -> np.ndarray | None:
         """The first ``n`` poses of ``track`` (here first), thinned; they leave the track."""

@@ -15,6 +15,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from marstta.planners.metrics import path_length
+
 from .params import NavigatorParams
 from .pursuit import PurePursuit
 
@@ -73,7 +75,7 @@ class ReplanPolicy:
         self._per_m = self._cost_per_m(pursuit.remaining_poses())
 
     def _cost_per_m(self, poses: np.ndarray) -> float:
-        length = float(np.hypot(*np.diff(poses[:, :2], axis=0).T).sum()) if len(poses) > 1 else 0
+        length = path_length(poses)
         return self._path_score(poses) / length if length > 0.0 else 0.0
 
     def following(self, pursuit: PurePursuit, xy: np.ndarray, asked_m: float,
